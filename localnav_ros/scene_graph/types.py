@@ -1,0 +1,79 @@
+"""Plain dataclasses for a 3D scene graph: the contract between builder, composer and navigator.
+
+Every consumer (prompt composer, navigator, teacher, metrics) reads this form, whether the graph
+came from our builder or from real Hydra through Spark-DSG. Positions are metres in the map frame
+(our builder uses the odometry frame as map). Ids are the source graph's ids; the composer keeps
+its own stable ids on top (Hydra renumbers rooms on every update).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+Vec3 = tuple[float, float, float]
+
+
+@dataclass(frozen=True)
+class ObjectNode:
+    """An object instance (Hydra layer 2, symbol 'O')."""
+
+    id: int
+    label: str
+    position_m: Vec3
+    bbox_min_m: Vec3
+    bbox_max_m: Vec3
+    observations: int = 1
+    room_id: int | None = None
+    category_id: int = -1
+    attributes: tuple[str, ...] = ()
+
+
+@dataclass(frozen=True)
+class PlaceNode:
+    """A free-space place (Hydra layer 3, symbol 'p'); frontiers are separate."""
+
+    id: int
+    position_m: Vec3
+    room_id: int | None = None
+    distance_m: float = 0.0
+
+
+@dataclass(frozen=True)
+class Frontier:
+    """A cluster of free voxels that border unknown space (a non-real place, symbol 'f')."""
+
+    id: int
+    position_m: Vec3
+    size_voxels: int
+    near_door: bool = False
+    near_stairs: bool = False
+    room_id: int | None = None
+
+
+@dataclass(frozen=True)
+class RoomNode:
+    """A room (Hydra layer 4, symbol 'R'); position_m is the centre of its free space."""
+
+    id: int
+    position_m: Vec3
+    label: str = ""
+    place_ids: tuple[int, ...] = ()
+
+
+@dataclass
+class SceneGraph:
+    """A snapshot of the whole graph at stamp_ns, plus where the agent is."""
+
+    stamp_ns: int = 0
+    objects: dict[int, ObjectNode] = field(default_factory=dict)
+    places: dict[int, PlaceNode] = field(default_factory=dict)
+    place_edges: list[tuple[int, int]] = field(default_factory=list)
+    rooms: dict[int, RoomNode] = field(default_factory=dict)
+    room_edges: list[tuple[int, int]] = field(default_factory=list)
+    frontiers: dict[int, Frontier] = field(default_factory=dict)
+    agent_position_m: Vec3 | None = None
+    current_room_id: int | None = None
+
+    def objects_in_room(self, room_id: int | None) -> list[ObjectNode]:
+        """Objects assigned to room_id (None: the unassigned ones), by id."""
+        return sorted((o for o in self.objects.values() if o.room_id == room_id), key=lambda o: o.id)
