@@ -1,0 +1,236 @@
+"""A scripted teacher: decides from what the prompt shows plus common-sense priors.
+
+It is the simulator's stand-in for the paper's large teacher model and the source of SFT traces.
+It reads only the prompt text (localnav_ros.decider.prompt_view), never ground truth: the goal
+object is navigated to when the scene graph lists it, rooms are explored in order of how likely
+they hold the goal (an object-room co-occurrence table: beds in bedrooms, bathtubs near toilets),
+and find_new_rooms() extends the graph when no known room is promising. Goals with a relation
+("a chair with a person sitting on it") are checked on arrival against the objects within reach.
+The answer is written in the paper's response format with varied, grounded wording.
+"""
+
+from __future__ import annotations
+
+import random
+import re
+from dataclasses import dataclass
+
+from localnav_ros.decider.prompt_view import PromptView, read_prompt
+from localnav_ros.decider.types import DecisionInput, DecisionResult, result_from_text, seed_for_request
+
+# Room type -> objects that reveal it (common sense, independent of the simulator's generator).
+ROOM_CUES: dict[str, tuple[str, ...]] = {
+    "bedroom": ("bed", "chest_of_drawers", "wardrobe", "nightstand", "clothes"),
+    "bathroom": ("toilet", "bathtub", "shower", "sink", "towel", "mirror"),
+    "kitchen": ("stove", "refrigerator", "oven", "microwave", "kitchen_cabinet", "appliances", "counter"),
+    "living room": ("sofa", "tv_monitor", "fireplace", "piano", "cushion", "coffee_table"),
+    "dining room": ("dining_table", "table", "chair"),
+    "office": ("desk", "laptop", "bookshelf", "shelving"),
+}
+# Goal label -> room types where it is usually found, most likely first.
+GOAL_ROOMS: dict[str, tuple[str, ...]] = {
+    "bed": ("bedroom",), "bathtub": ("bathroom",), "toilet": ("bathroom",), "shower": ("bathroom",),
+    "towel": ("bathroom",), "sink": ("bathroom", "kitchen"), "sofa": ("living room",),
+    "tv_monitor": ("living room", "bedroom"), "piano": ("living room",), "fireplace": ("living room",),
+    "refrigerator": ("kitchen",), "stove": ("kitchen",), "oven": ("kitchen",), "microwave": ("kitchen",),
+    "table": ("dining room", "kitchen", "living room"), "dining_table": ("dining room", "kitchen"),
+    "chair": ("dining room", "office", "kitchen"), "person": ("dining room", "living room", "kitchen"),
+    "desk": ("office", "bedroom"), "laptop": ("office", "bedroom"), "bookshelf": ("office", "living room"),
+    "plant": ("living room", "office"), "potted_plant": ("living room", "office"),
+    "chest_of_drawers": ("bedroom",), "cushion": ("living room", "bedroom"),
+}
+_ARTICLES = re.compile(r"\b(a|an|the)\b")
+_HISTORY_LINE = re.compile(r"^(navigate|explore|find_new_rooms|done)\(([^:]*)\):\s*(.*)$")
+
+
+@dataclass(frozen=True)
+class TeacherConfig:
+    """The teacher's knobs: the run seed (wording varies per request) and when a room is promising."""
+
+    seed: int = 0
+    promising_score: float = 0.5
+
+
+@dataclass(frozen=True)
+class GoalSpec:
+    """The goal as labels: the object to reach and the ones that must be next to it."""
+
+    target: str
+    context: tuple[str, ...]
+
+
+def parse_goal(goal: str, labels: set[str]) -> GoalSpec:
+    """Labels named in a goal text, first one the target ('chair with a person' -> chair, (person,))."""
+    text = " " + _ARTICLES.sub(" ", goal.lower()).replace("-", " ") + " "
+    found: list[tuple[int, str]] = []
+    for label in sorted(labels, key=len, reverse=True):
+        words = label.replace("_", " ")
+        for form in (words + "s", words):
+            at = text.find(" " + form + " ")
+            if at >= 0 and not any(start <= at < start + len(w) + 2 for start, w in found):
+                found.append((at, words))
+                break
+    found.sort()
+    names = [w.replace(" ", "_") for _, w in found]
+    if not names:
+        return GoalSpec(target=text.strip().replace(" ", "_"), context=())
+    return GoalSpec(target=names[0], context=tuple(names[1:]))
+
+
+@dataclass(frozen=True)
+class _Past:
+    reached_objects: frozenset[int]
+    failed_objects: frozenset[int]
+    explored_rooms: frozenset[int]
+    failed_rooms: frozenset[int]
+    frontiers_exhausted: bool
+
+
+def _read_history(lines: tuple[str, ...]) -> _Past:
+    reached, failed_objects, explored, failed_rooms = set(), set(), set(), set()
+    exhausted = False
+    for line in lines:
+        match = _HISTORY_LINE.match(line)
+        if not match:
+            continue
+        action, argument, outcome = match.groups()
+        numbers = re.findall(r"\d+", argument)
+        ident = int(numbers[-1]) if numbers else None
+        bad = any(w in outcome for w in ("fail", "invalid", "unreachable", "blocked"))
+        if action == "navigate" and ident is not None:
+            (failed_objects if bad else reached).add(ident)
+        elif action == "explore" and ident is not None:
+            (failed_rooms if bad else explored).add(ident)
+        elif action == "find_new_rooms":
+            if "new room" in outcome:
+                exhausted = False
+            elif "no frontier" in outcome or bad:
+                exhausted = True
+    return _Past(frozenset(reached), frozenset(failed_objects), frozenset(explored), frozenset(failed_rooms), exhausted)
+
+
+def room_types(view: PromptView, room_id: int) -> dict[str, float]:
+    """How strongly a room's label and objects point to each room type (0..1)."""
+    label = view.rooms.get(room_id, "").lower()
+    labels = [o.label for o in view.in_room(room_id)]
+    scores: dict[str, float] = {}
+    for room_type, cues in ROOM_CUES.items():
+        hits = sum(1 for name in labels if name in cues)
+        score = min(1.0, 0.6 * hits)
+        if room_type in label:
+            score = 1.0
+        scores[room_type] = score
+    return scores
+
+
+def room_score(view: PromptView, room_id: int, goal: GoalSpec) -> float:
+    """How likely a room holds the goal: its type against the goal's usual rooms."""
+    likely = GOAL_ROOMS.get(goal.target, ())
+    types = room_types(view, room_id)
+    score = max((types[t] * (1.0 - 0.25 * rank) for rank, t in enumerate(likely) if t in types), default=0.0)
+    labels = {o.label for o in view.in_room(room_id)}
+    return score + 0.3 * sum(1 for c in goal.context if c in labels)
+
+
+class TeacherBackend:
+    """The scripted teacher as a decider backend."""
+
+    name = "teacher"
+
+    def __init__(self, config: TeacherConfig = TeacherConfig(), labels: set[str] | None = None) -> None:
+        from localnav_ros.scene_graph.labelspace import load_labelspace
+
+        self._config = config
+        self._labels = set(labels) if labels is not None else set(load_labelspace().names.values())
+
+    def decide(self, inp: DecisionInput) -> DecisionResult:
+        rng = random.Random(seed_for_request(self._config.seed, inp.request_id or inp.text[-64:]))
+        history, reasoning, action = self._choose(read_prompt(inp.text), inp, rng)
+        text = f"<HISTORY>{history}</HISTORY>\n<REASONING>{reasoning}</REASONING>\n<ACTION>{action}</ACTION>"
+        return result_from_text(text, inp, self.name, generated_tokens=len(text.split()))
+
+    def _choose(self, view: PromptView, inp: DecisionInput, rng: random.Random) -> tuple[str, str, str]:
+        goal = parse_goal(view.goal, self._labels | {o.label for o in view.objects.values()})
+        past = _read_history(view.history)
+        said = _summary(view, past, rng)
+        pretty = goal.target.replace("_", " ")
+
+        def matches(object_id: int) -> bool:
+            listed = view.objects.get(object_id)
+            return listed is not None and listed.label == goal.target
+
+        def context_met(object_id: int) -> bool:
+            near_labels = {view.objects[i].label for i in view.nearby_ids if i in view.objects and i != object_id}
+            return all(c in near_labels for c in goal.context)
+
+        here = [i for i in sorted(view.nearby_ids) if matches(i)]
+        if any(context_met(i) for i in here):
+            which = next(i for i in here if context_met(i))
+            return said, rng.choice(_DONE).format(goal=pretty, id=which), "done()"
+        # A matching object in reach that lacks the goal's context is seen and ruled out.
+        seen = past.reached_objects | set(here)
+        rejected = past.failed_objects | {i for i in seen if matches(i) and not context_met(i)}
+        candidates = [o for o in view.objects.values() if o.label == goal.target and o.id not in rejected]
+        candidates = [o for o in candidates if o.id in inp.valid_object_ids or not inp.valid_object_ids]
+        if candidates:
+            def rank(o):  # the goal's context nearby first, then the current room, then by id
+                context_room = sum(1 for c in goal.context if c in {x.label for x in view.in_room(o.room_id)})
+                return (-context_room, o.room_id != view.current_room_id, o.id)
+
+            best = min(candidates, key=rank)
+            return said, rng.choice(_NAVIGATE).format(goal=pretty, id=best.id), f"navigate({best.id})"
+        valid_rooms = [r for r in view.rooms if (r in inp.valid_room_ids or not inp.valid_room_ids)]
+        unexplored = [r for r in valid_rooms if r not in past.explored_rooms | past.failed_rooms]
+        scored = sorted(unexplored, key=lambda r: (-room_score(view, r, goal), r != view.current_room_id, r))
+        if scored and (room_score(view, scored[0], goal) >= self._config.promising_score or past.frontiers_exhausted):
+            room = scored[0]
+            return said, rng.choice(_EXPLORE).format(goal=pretty, room=room), f"explore(R({room}))"
+        if view.current_room_id is not None and view.current_room_id in unexplored:
+            room = view.current_room_id
+            return said, rng.choice(_LOOK_HERE).format(goal=pretty, room=room), f"explore(R({room}))"
+        if not past.frontiers_exhausted:
+            return said, rng.choice(_NEW_ROOMS).format(goal=pretty), "find_new_rooms()"
+        return said, rng.choice(_GIVE_UP).format(goal=pretty), "done()"
+
+
+def _summary(view: PromptView, past: _Past, rng: random.Random) -> str:
+    if not view.history:
+        return rng.choice(("Just started.", "No actions yet.", "Starting the search."))
+    parts = []
+    if past.explored_rooms:
+        parts.append("explored " + ", ".join(f"R({r})" for r in sorted(past.explored_rooms)))
+    if past.reached_objects:
+        parts.append("visited " + ", ".join(f"O({o})" for o in sorted(past.reached_objects)))
+    if past.frontiers_exhausted:
+        parts.append("no frontier left")
+    return ("So far: " + "; ".join(parts) + ".") if parts else f"Last: {view.history[-1]}."
+
+
+_DONE = (
+    "The {goal} O({id}) is within reach and matches the goal, so the search is over.",
+    "I am next to {goal} O({id}); it fits the description. Done.",
+    "Goal reached: {goal} O({id}) is within 1 m.",
+)
+_NAVIGATE = (
+    "The scene graph lists {goal} O({id}); going to it.",
+    "A {goal} is in the graph as O({id}), so I navigate there.",
+    "O({id}) is a {goal}, the object I am looking for.",
+)
+_EXPLORE = (
+    "No {goal} listed yet; R({room}) is the room most likely to hold one, so I explore it.",
+    "R({room}) looks like the kind of room with a {goal}; exploring it.",
+    "The objects in R({room}) suggest a {goal} may be there; I will look around it.",
+)
+_LOOK_HERE = (
+    "No {goal} seen yet and no room looks promising; I look around R({room}) first.",
+    "Nothing points to a {goal} yet, so I start by looking around my room R({room}).",
+)
+_NEW_ROOMS = (
+    "No known room is likely to hold a {goal}; searching for new rooms.",
+    "The explored rooms do not fit a {goal}; I go to the frontier to find more rooms.",
+    "Still no {goal} and no promising room; discovering new rooms.",
+)
+_GIVE_UP = (
+    "Every room is explored and no frontier is left; the {goal} cannot be found.",
+    "Nothing left to explore and no {goal} found; stopping.",
+)

@@ -1,0 +1,100 @@
+from localnav_ros.decider.prompt_view import read_prompt
+from localnav_ros.decider.teacher import TeacherBackend, parse_goal
+from localnav_ros.decider.types import DecisionInput
+
+LABELS = {"chair", "person", "table", "sofa", "bed", "bathtub", "toilet", "tv_monitor", "dining_table", "plant"}
+
+
+def prompt(goal, location, nearby, rooms, history=()):
+    lines = [
+        "ROLE: You are the navigation brain.",
+        f"OBJECTIVE: Find and navigate to the closest: {goal}",
+        "CURRENT STATE:",
+        f"Current Location: {location}",
+        f"Objects within 1.0 m: {nearby or 'none'}",
+        "PREVIOUS ACTIONS (oldest first):" if history else "PREVIOUS ACTIONS: none yet",
+        *[f"- {h}" for h in history],
+        "ROOMS (Scene Graph):",
+        *rooms,
+        "AVAILABLE ACTIONS:",
+        "- navigate(object_id): go to a listed object, e.g. navigate(3).",
+        "DECISION RULES:",
+        "- Valid room ids: R(0), R(1), R(2).",
+    ]
+    return "\n".join(lines)
+
+
+def decide(text, objects=(), rooms=(0, 1, 2), request_id="r-1"):
+    inp = DecisionInput(text=text, valid_object_ids=frozenset(objects), valid_room_ids=frozenset(rooms), request_id=request_id)
+    return TeacherBackend(labels=LABELS).decide(inp)
+
+
+def test_goal_texts_become_a_target_label_and_its_context():
+    assert parse_goal("a chair with a person sitting on it", LABELS).target == "chair"
+    assert parse_goal("a chair with a person sitting on it", LABELS).context == ("person",)
+    assert parse_goal("a person sitting at a table", LABELS).context == ("table",)
+    assert parse_goal("the dining table", LABELS).target == "dining_table"
+
+
+def test_the_prompt_view_reads_rooms_objects_location_and_history_only_from_their_sections():
+    view = read_prompt(prompt("a sofa", "R(1)", "tv_monitor_O(4)", ["R(0): bed_O(2)", "R(1) (living room): tv_monitor_O(4)",
+                                                                "Unassigned objects: plant_O(9)"], ["explore(R(0)): reached"]))
+    assert view.goal == "a sofa" and view.current_room_id == 1 and view.nearby_ids == {4}
+    assert {o.id: o.room_id for o in view.objects.values()} == {2: 0, 4: 1, 9: None}
+    assert view.rooms == {0: "", 1: "living room"}
+    assert view.history == ("explore(R(0)): reached",)
+
+
+def test_a_listed_goal_object_is_navigated_to():
+    result = decide(prompt("a sofa", "R(0)", "", ["R(0): bed_O(2)", "R(1): sofa_O(5)"]), objects={2, 5})
+    assert (result.action, result.argument, result.valid) == ("navigate", "5", True)
+    assert "<REASONING>" in result.raw_text and "O(5)" in result.raw_text
+
+
+def test_the_goal_within_reach_ends_the_task():
+    result = decide(prompt("a sofa", "R(1)", "sofa_O(5)", ["R(1): sofa_O(5)"], ["navigate(O(5)): reached"]), objects={5})
+    assert result.action == "done"
+
+
+def test_a_chair_without_a_person_next_to_it_is_ruled_out_for_one_with_a_person():
+    rooms = ["R(0): chair_O(1)", "R(1): chair_O(3), person_O(4), table_O(6)"]
+    result = decide(prompt("a chair with a person sitting on it", "R(0)", "chair_O(1)", rooms), objects={1, 3, 4, 6})
+    assert (result.action, result.argument) == ("navigate", "3")
+    done = decide(prompt("a chair with a person sitting on it", "R(1)", "chair_O(3), person_O(4)", rooms), objects={1, 3, 4, 6})
+    assert done.action == "done"
+
+
+def test_without_the_goal_the_most_likely_room_is_explored():
+    rooms = ["R(0): sofa_O(1)", "R(1): toilet_O(2)", "R(2): bed_O(3)"]
+    result = decide(prompt("a bathtub", "R(0)", "", rooms), objects={1, 2, 3})
+    assert (result.action, result.argument) == ("explore", "1")
+
+
+def test_with_no_promising_room_the_start_room_is_looked_at_then_new_rooms_are_sought():
+    first = decide(prompt("a bathtub", "R(0)", "", ["R(0): sofa_O(1)"]), objects={1}, rooms={0})
+    assert (first.action, first.argument) == ("explore", "0")
+    later = decide(prompt("a bathtub", "R(0)", "", ["R(0): sofa_O(1)"], ["explore(R(0)): reached, looked around"]),
+                   objects={1}, rooms={0})
+    assert later.action == "find_new_rooms"
+
+
+def test_when_frontiers_run_out_the_remaining_rooms_are_explored_then_the_teacher_gives_up():
+    history = ["explore(R(0)): reached", "find_new_rooms(): no frontier left"]
+    rooms = ["R(0): sofa_O(1)", "R(1): chair_O(2)"]
+    result = decide(prompt("a bathtub", "R(0)", "", rooms, history), objects={1, 2}, rooms={0, 1})
+    assert (result.action, result.argument) == ("explore", "1")
+    history.append("explore(R(1)): reached")
+    assert decide(prompt("a bathtub", "R(0)", "", rooms, history), objects={1, 2}, rooms={0, 1}).action == "done"
+
+
+def test_failed_navigation_targets_are_not_tried_again():
+    rooms = ["R(0): sofa_O(1), sofa_O(7)"]
+    result = decide(prompt("a sofa", "R(0)", "", rooms, ["navigate(1): failed (unreachable)"]), objects={1, 7}, rooms={0})
+    assert (result.action, result.argument) == ("navigate", "7")
+
+
+def test_wording_varies_with_the_request_but_is_reproducible():
+    text = prompt("a sofa", "R(0)", "", ["R(0): bed_O(2)", "R(1): sofa_O(5)"])
+    answers = {decide(text, objects={2, 5}, request_id=f"r-{i}").raw_text for i in range(12)}
+    assert len(answers) > 1
+    assert decide(text, objects={2, 5}, request_id="r-3").raw_text == decide(text, objects={2, 5}, request_id="r-3").raw_text
