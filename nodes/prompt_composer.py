@@ -1,0 +1,185 @@
+"""The prompt composer node: scene graph + camera + decision request -> localnav_msgs/Prompt.
+
+Thin: declares parameters, converts messages, and calls localnav_ros.prompting (a FrameBuffer
+pairing rgb/depth/odometry, a Composer keeping stable ids over every /localnav/dsg update).
+The optical frame's pose is odometry (odom -> camera link, the map frame of our builder) times
+a fixed link -> optical offset; bad input is logged and counted in `self.dropped`, never raised.
+"""
+
+from __future__ import annotations
+
+from collections import Counter
+from dataclasses import replace
+from pathlib import Path
+
+import numpy as np
+
+from localnav_ros.geometry import R_BODY_OPTICAL, make_transform
+from localnav_ros.msgs import (
+    MsgError,
+    depth_to_metres,
+    header,
+    image_to_rgb,
+    make,
+    numpy_to_image,
+    pose_msg_to_matrix,
+    stamp_to_ns,
+)
+from localnav_ros.prompting import (
+    Composer,
+    ComposerConfig,
+    FrameBuffer,
+    FrameBufferConfig,
+    LlamaTokenCounter,
+    MarksConfig,
+    PanoramaConfig,
+    PromptError,
+    StableIdsConfig,
+    TextConfig,
+    estimate_tokens,
+    parse_style,
+    smollm2_gguf_path,
+)
+from localnav_ros.runtime import SENSOR_QOS, Node, run_node
+from localnav_ros.scene_graph.errors import SceneGraphError
+from localnav_ros.scene_graph.labelspace import load_labelspace
+from localnav_ros.scene_graph.spark_io import from_dsg_bytes
+from localnav_ros.scene_graph.types import SceneGraph
+
+
+class PromptComposerNode(Node):
+    """Answers each DecisionRequest with one Prompt on the latest graph and camera frame."""
+
+    def __init__(self, runtime, **parameter_overrides) -> None:  # noqa: ANN001 - a runtime.Runtime
+        super().__init__("prompt_composer", runtime, parameter_overrides)
+        p = self.declare_parameter
+        width, height = p("image_width_px", 640), p("image_height_px", 360)
+        config = ComposerConfig(
+            text=TextConfig(style=parse_style(p("style", "normal")), token_budget=p("token_budget", 1500),
+                            near_radius_m=p("near_radius_m", 1.0), max_history=p("max_history", 8)),
+            marks=MarksConfig(min_depth_m=p("min_depth_m", 0.1), occlusion_tolerance_m=p("occlusion_tolerance_m", 0.3),
+                              depth_window_px=p("depth_window_px", 2), font_scale=p("font_scale", 0.5)),
+            panorama=PanoramaConfig(views=p("panorama_views", 6), view_width_px=p("panorama_view_width_px", 320),
+                                    view_height_px=p("panorama_view_height_px", 180)),
+            stable_ids=StableIdsConfig(object_radius_m=p("object_match_radius_m", 0.5),
+                                       object_min_iou=p("object_match_min_iou", 0.3),
+                                       room_min_place_overlap=p("room_match_min_place_overlap", 0.3),
+                                       room_radius_m=p("room_match_radius_m", 2.0)),
+            image_width_px=width,
+            image_height_px=height,
+            locate_radius_m=p("locate_radius_m", 1.5),
+        )
+        # "" counts tokens with the cheap estimate; "smollm2" or a GGUF path with that model's tokenizer.
+        tokenizer = p("tokenizer_gguf_path", "")
+        counter = estimate_tokens
+        if tokenizer:
+            counter = LlamaTokenCounter(smollm2_gguf_path() if tokenizer == "smollm2" else tokenizer)
+        self.composer = Composer(config, counter)
+        self.frames = FrameBuffer(FrameBufferConfig(
+            keep_rate_hz=p("frame_keep_rate_hz", 2.0), window_s=p("frame_window_s", 40.0),
+            max_pose_gap_s=p("max_pose_gap_s", 0.1), max_depth_gap_s=p("max_depth_gap_s", 0.1),
+            width_px=width, height_px=height,
+        ))
+        # ZED2i: the left optical frame sits 6 cm left of zed_camera_link (half the baseline).
+        self.T_link_optical = make_transform(R_BODY_OPTICAL, tuple(p("optical_offset_m", [0.0, 0.06, 0.0])))
+        labelspace_path = p("labelspace_path", "")
+        self.labelspace = load_labelspace(Path(labelspace_path)) if labelspace_path else None
+        self.map_frame = p("map_frame", "odom")
+        self.graph = SceneGraph()
+        self.agent_position_m: tuple[float, float, float] | None = None
+        self.K: np.ndarray | None = None
+        self.dropped: Counter[str] = Counter()
+        self.published = 0
+        self.prompt_pub = self.create_publisher("localnav_msgs/msg/Prompt", p("prompt_topic", "localnav/prompt"), 10)
+        self.create_subscription("hydra_msgs/msg/DsgUpdate", p("dsg_topic", "localnav/dsg"), self.on_dsg, 10)
+        self.create_subscription("sensor_msgs/msg/Image", p("rgb_topic", "zed/zed_node/rgb/color/rect/image"),
+                                 self.on_rgb, SENSOR_QOS)
+        self.create_subscription("sensor_msgs/msg/Image", p("depth_topic", "zed/zed_node/depth/depth_registered"),
+                                 self.on_depth, SENSOR_QOS)
+        self.create_subscription("sensor_msgs/msg/CameraInfo",
+                                 p("camera_info_topic", "zed/zed_node/rgb/color/rect/camera_info"),
+                                 self.on_camera_info, 10)
+        self.create_subscription("nav_msgs/msg/Odometry", p("odom_topic", "zed/zed_node/odom"), self.on_odom, 10)
+        self.create_subscription("localnav_msgs/msg/DecisionRequest",
+                                 p("request_topic", "localnav/decision_request"), self.on_request, 10)
+
+    def _drop(self, reason: str, detail: object) -> None:
+        self.dropped[reason] += 1
+        self.get_logger().warning(f"{reason} ({self.dropped[reason]} so far): {detail}")
+
+    def on_dsg(self, msg) -> None:  # noqa: ANN001 - hydra_msgs/DsgUpdate
+        try:
+            graph = from_dsg_bytes(bytes(np.asarray(msg.layer_contents, dtype=np.uint8)), self.labelspace)
+        except SceneGraphError as exc:
+            self._drop("bad_dsg", exc)
+            return
+        self.graph = graph
+        self.composer.update_graph(graph)
+
+    def on_camera_info(self, msg) -> None:  # noqa: ANN001 - sensor_msgs/CameraInfo
+        K = np.asarray(msg.k, dtype=float).reshape(3, 3)
+        if K[0, 0] > 0 and K[1, 1] > 0:
+            self.K = K
+        else:
+            self._drop("bad_camera_info", f"K={K.tolist()}")
+
+    def on_odom(self, msg) -> None:  # noqa: ANN001 - nav_msgs/Odometry
+        T_odom_link = pose_msg_to_matrix(msg.pose.pose)
+        if not np.all(np.isfinite(T_odom_link)):
+            self._drop("bad_odom", "pose is not finite")
+            return
+        self.agent_position_m = tuple(float(v) for v in T_odom_link[:3, 3])
+        self.frames.add_pose(stamp_to_ns(msg.header.stamp), T_odom_link @ self.T_link_optical)
+
+    def on_depth(self, msg) -> None:  # noqa: ANN001 - sensor_msgs/Image
+        try:
+            self.frames.add_depth(stamp_to_ns(msg.header.stamp), depth_to_metres(msg))
+        except MsgError as exc:
+            self._drop("bad_depth", exc)
+
+    def on_rgb(self, msg) -> None:  # noqa: ANN001 - sensor_msgs/Image
+        if self.K is None:
+            self.dropped["rgb_before_camera_info"] += 1
+            if self.dropped["rgb_before_camera_info"] == 1:
+                self.get_logger().warning("rgb arrives before camera_info; waiting for camera_info")
+            return
+        try:
+            rgb = image_to_rgb(msg)
+        except MsgError as exc:
+            self._drop("bad_rgb", exc)
+            return
+        self.frames.add_rgb(stamp_to_ns(msg.header.stamp), rgb, self.K)
+
+    def on_request(self, msg) -> None:  # noqa: ANN001 - localnav_msgs/DecisionRequest
+        graph = self.graph
+        if graph.agent_position_m is None and self.agent_position_m is not None:
+            graph = replace(graph, agent_position_m=self.agent_position_m)
+        start_ns, end_ns = stamp_to_ns(msg.lookaround_start), stamp_to_ns(msg.lookaround_end)
+        panorama_frames = self.frames.between(start_ns, end_ns) if end_ns > 0 else []
+        if end_ns > 0 and not panorama_frames:
+            self._drop("no_lookaround_frames", f"no frames in [{start_ns}, {end_ns}] ns")
+        try:
+            prompt = self.composer.compose(graph, msg.goal_text, list(msg.history), frame=self.frames.latest(),
+                                           panorama_frames=panorama_frames)
+        except PromptError as exc:
+            self._drop("prompt_failed", exc)
+            return
+        stamp = header(self.get_clock().now().nanoseconds, self.map_frame)
+        images = {name: numpy_to_image(array, "rgb8", stamp) if array is not None else make("sensor_msgs/msg/Image")
+                  for name, array in (("image", prompt.image), ("panorama", prompt.panorama))}
+        self.prompt_pub.publish(make(
+            "localnav_msgs/msg/Prompt", header=stamp, request_id=msg.request_id, task_id=msg.task_id,
+            goal_text=prompt.goal, style=prompt.style.value, text=prompt.text, **images,
+            valid_object_ids=np.asarray(prompt.valid_object_ids, dtype=np.uint32),
+            valid_room_ids=np.asarray(prompt.valid_room_ids, dtype=np.uint32),
+        ))
+        self.published += 1
+
+
+def main(args=None) -> None:  # noqa: ANN001 - ROS argv
+    """Run the node on rclpy."""
+    run_node(PromptComposerNode, args)
+
+
+if __name__ == "__main__":
+    main()
