@@ -1,83 +1,167 @@
-"""One simulated camera carrier in a home: its pose, motion and the ZED messages it produces.
+"""One simulated camera carrier in a home: its motion per mode and the ZED messages it produces.
 
-Rendering uses the simulator's ray caster; depth gets the ZED2i error model; the label image is
-what a segmenter would publish. Motion is the privileged mover (teleport along the shortest path)
-in privileged mode; the odometry frame coincides with the map frame (drift-free VIO) unless an
-odometry model is added.
+Modes (the paper's): privileged teleports along the shortest route in 0.5 m steps, one step per
+camera frame, to score decisions apart from locomotion; low-level moves a handheld operator who
+walks to pose commands, or a quadruped base driven by velocity commands (the SRU planner's
+/cmd_vel). Rendering, depth noise, VIO odometry and labels come from localnav_ros.sim.
 """
 
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
-from typing import Any
+from dataclasses import dataclass, field
 
 import numpy as np
 
-from localnav_ros.closedloop.privileged import PrivilegedConfig, PrivilegedMover
-from localnav_ros.closedloop.zed import T_LINK_OPTICAL, ZedTopics, frame_messages
-from localnav_ros.geometry import make_transform, quat_to_matrix, yaw_to_quat
-from localnav_ros.sim.camera import ZED2I_640X360, CameraIntrinsics, ZedDepthModel
+from localnav_ros.geometry import invert, pose_to_matrix, yaw_of, yaw_to_quat
+from localnav_ros.msgs import pose_msg_to_matrix
+from localnav_ros.sim.agents import (
+    BodyPose,
+    HandheldAgent,
+    HandheldConfig,
+    QuadrupedAgent,
+    teleport_poses,
+    wrap_angle,
+)
+from localnav_ros.sim.camera import ZED2I_640X360, CameraIntrinsics
+from localnav_ros.sim.errors import SimError
 from localnav_ros.sim.home import Home
-from localnav_ros.sim.navgrid import NavGrid
+from localnav_ros.sim.odometry import VioConfig
 from localnav_ros.sim.render import Renderer
+from localnav_ros.sim.routes import floor_grids, plan_route, route_length_m
+from localnav_ros.sim.zed_output import T_LINK_OPTICAL, OutMessage, ZedOutput
 
-CAMERA_HEIGHT_M = {"handheld": 1.5, "quadruped": 0.6}
-"""Camera height above the floor per platform (a person's chest mount; the A2-W's head)."""
+MODES = ("privileged", "lowlevel")
+PLATFORMS = ("handheld", "quadruped")
 
 
 @dataclass(frozen=True)
 class SimulationConfig:
-    """How the carrier moves and what its camera sees."""
+    """How the carrier moves and what its camera sees.
+
+    Attributes:
+        platform: handheld (operator, camera at 1.5 m) or quadruped (A2-W-like, camera at 0.6 m).
+        mode: privileged (teleport) or lowlevel (walking operator / velocity-driven base).
+        step_m: privileged step along the route (the paper's 0.5 m).
+        turn_step_deg: privileged turn per frame during look-arounds and final headings.
+        frame_period_s: time between camera frames (the lowlevel agents advance by it).
+    """
 
     platform: str = "handheld"
+    mode: str = "privileged"
     intrinsics: CameraIntrinsics = ZED2I_640X360
-    depth_noise: bool = True
     seed: int = 0
-    privileged: PrivilegedConfig = PrivilegedConfig()
+    step_m: float = 0.5
+    turn_step_deg: float = 60.0
+    frame_period_s: float = 0.5
+    vio: VioConfig = field(default_factory=VioConfig)
 
 
 class Simulation:
     """A home, a camera carrier in it, and the messages of each frame."""
 
-    def __init__(self, home: Home, start_xy: tuple[float, float], start_yaw: float, config: SimulationConfig) -> None:
-        if config.platform not in CAMERA_HEIGHT_M:
-            raise ValueError(f"platform {config.platform!r} is unknown; use one of {sorted(CAMERA_HEIGHT_M)}")
+    def __init__(self, home: Home, start: BodyPose, config: SimulationConfig = SimulationConfig()) -> None:
+        if config.platform not in PLATFORMS or config.mode not in MODES:
+            raise SimError(f"platform {config.platform!r} / mode {config.mode!r}: use {PLATFORMS} and {MODES}")
         self.home, self.config = home, config
-        self.grid = NavGrid.from_home(home)
-        self.mover = PrivilegedMover(self.grid, float(start_xy[0]), float(start_xy[1]), float(start_yaw), config.privileged)
+        self.grids = floor_grids(home)
         self.renderer = Renderer(home, config.intrinsics)
-        self.depth_model = ZedDepthModel()
-        self.topics = ZedTopics()
-        self._rng = np.random.default_rng(config.seed)
-        self.trajectory: list[tuple[float, float]] = [(self.mover.x, self.mover.y)]
+        self.zed = ZedOutput(config.intrinsics, seed=config.seed, vio=config.vio)
+        if config.platform == "handheld":
+            self.agent: HandheldAgent | QuadrupedAgent = HandheldAgent(home, self.grids, start, HandheldConfig(), seed=config.seed)
+        else:
+            self.agent = QuadrupedAgent(self.grids, start, floor_height_m=home.floor_height_m)
+        self._queue: list[BodyPose] = []
+        self.T_map_odom = np.eye(4)
+        self.path_length_m = 0.0
+        self.unreachable_goals = 0
+        self.command = (0.0, 0.0, 0.0)
 
     @property
-    def position_xy(self) -> tuple[float, float]:
-        return self.mover.x, self.mover.y
+    def pose(self) -> BodyPose:
+        return self.agent.pose
 
-    def T_map_link(self) -> np.ndarray:
-        """The camera body frame (zed_camera_link) in the map frame."""
-        R = quat_to_matrix(tuple(yaw_to_quat(self.mover.yaw)))
-        return make_transform(R, (self.mover.x, self.mover.y, CAMERA_HEIGHT_M[self.config.platform]))
+    @property
+    def collisions(self) -> int:
+        return self.agent.collisions
+
+    @property
+    def busy(self) -> bool:
+        return bool(self._queue) or (isinstance(self.agent, HandheldAgent) and self.agent.busy)
+
+    def to_map(self, xy_odom_m: tuple[float, float], yaw_odom_rad: float | None) -> tuple[tuple[float, float], float | None]:
+        """A goal given in the odometry frame (as the graph and the navigator know it) in the map frame.
+
+        The robot drives until its drifting odometry says it has arrived, so the goal lands where
+        the current odometry error puts it: T_map_odom is updated with every frame.
+        """
+        T = self.T_map_odom @ pose_to_matrix((xy_odom_m[0], xy_odom_m[1], 0.0), tuple(yaw_to_quat(yaw_odom_rad or 0.0)))
+        return (float(T[0, 3]), float(T[1, 3])), (yaw_of(T[:3, :3]) if yaw_odom_rad is not None else None)
+
+    def go_to(self, xy_odom_m: tuple[float, float], yaw_odom_rad: float | None) -> bool:
+        """Start moving to a point goal in the odometry frame (privileged, or the low-level operator).
+
+        False when the goal is unreachable; the carrier then stays where it is.
+        """
+        xy_m, yaw_rad = self.to_map(xy_odom_m, yaw_odom_rad)
+        floor = self.pose.floor(self.home.floor_height_m)
+        try:
+            if self.config.mode == "privileged":
+                route = plan_route(self.home, self.grids, self.pose.xy, floor, [xy_m], floor)
+                poses = teleport_poses(route, self.config.step_m, None)[1:]
+                last = poses[-1] if poses else self.pose
+                self._queue = poses + self._turn(last, yaw_rad)
+            elif isinstance(self.agent, HandheldAgent):
+                self.agent.walk_to(xy_m)
+        except SimError:
+            self.unreachable_goals += 1
+            return False
+        return True
+
+    def turn_to(self, yaw_odom_rad: float) -> None:
+        """Turn in place to a heading in the odometry frame."""
+        _, yaw_rad = self.to_map((self.pose.x_m, self.pose.y_m), yaw_odom_rad)
+        if self.config.mode == "privileged":
+            self._queue = self._turn(self.pose, yaw_rad)
+        elif isinstance(self.agent, HandheldAgent):
+            self.agent.turn_to(yaw_rad)
+
+    def look_around(self) -> None:
+        """A full turn in place."""
+        if self.config.mode == "privileged":
+            step = math.radians(self.config.turn_step_deg)
+            n = int(round(2.0 * math.pi / step))
+            p = self.pose
+            self._queue = [BodyPose(p.x_m, p.y_m, wrap_angle(p.yaw_rad + step * (k + 1)), p.z_m) for k in range(n)]
+        elif isinstance(self.agent, HandheldAgent):
+            self.agent.look_around()
+
+    def _turn(self, pose: BodyPose, yaw_rad: float | None) -> list[BodyPose]:
+        if yaw_rad is None:
+            return []
+        step = math.radians(self.config.turn_step_deg)
+        error = wrap_angle(yaw_rad - pose.yaw_rad)
+        n = max(1, math.ceil(abs(error) / step))
+        return [BodyPose(pose.x_m, pose.y_m, wrap_angle(pose.yaw_rad + error * (k + 1) / n), pose.z_m) for k in range(n)]
 
     def step(self) -> None:
-        """Move one step of the current motion and record the trajectory."""
-        self.mover.step()
-        if self.trajectory[-1] != self.position_xy:
-            self.trajectory.append(self.position_xy)
+        """Advance the carrier by one frame period."""
+        before = self.pose
+        if self.config.mode == "privileged":
+            if self._queue:
+                self.agent.teleport(self._queue.pop(0))
+        elif isinstance(self.agent, HandheldAgent):
+            self.agent.step(self.config.frame_period_s)
+        else:
+            self.agent.step(self.command, self.config.frame_period_s)
+        self.path_length_m += route_length_m([(before.x_m, before.y_m, before.z_m), (self.pose.x_m, self.pose.y_m, self.pose.z_m)])
 
-    def frame(self, stamp_ns: int) -> list[tuple[str, Any]]:
-        """The (topic, message) pairs of the current view at stamp_ns."""
-        T_map_link = self.T_map_link()
-        view = self.renderer.render(T_map_link @ T_LINK_OPTICAL)
-        depth = self.depth_model.apply(view.depth_m, self._rng) if self.config.depth_noise else view.depth_m
-        return frame_messages(view.rgb, depth, view.category, self.config.intrinsics, T_map_link, np.zeros(6), stamp_ns, self.topics)
-
-    def distance_to_object_m(self, object_id: int) -> float:
-        """Ground-plane distance from the carrier to the nearest point of an object's box."""
-        obj = self.home.object(object_id)
-        x, y = self.position_xy
-        dx = max(obj.bbox_min_m[0] - x, 0.0, x - obj.bbox_max_m[0])
-        dy = max(obj.bbox_min_m[1] - y, 0.0, y - obj.bbox_max_m[1])
-        return math.hypot(dx, dy)
+    def frame(self, stamp_ns: int) -> list[OutMessage]:
+        """The messages of the current view at stamp_ns."""
+        T_map_optical = self.agent.T_map_optical()
+        messages = self.zed.messages(self.renderer.render(T_map_optical), T_map_optical, stamp_ns)
+        odom = next(m.msg for m in messages if m.typename == "nav_msgs/msg/Odometry")
+        self.T_map_odom = T_map_optical @ invert(T_LINK_OPTICAL) @ invert(pose_msg_to_matrix(odom.pose.pose))
+        # Pose first, as a driver whose odometry runs faster than its images delivers it: consumers
+        # pair each image with the pose nearest its stamp when the image arrives.
+        return sorted(messages, key=lambda m: m.typename not in ("nav_msgs/msg/Odometry", "tf2_msgs/msg/TFMessage"))

@@ -163,7 +163,8 @@ class TeacherBackend:
             near_labels = {view.objects[i].label for i in view.nearby_ids if i in view.objects and i != object_id}
             return all(c in near_labels for c in goal.context)
 
-        here = [i for i in sorted(view.nearby_ids) if matches(i)]
+        # In reach: listed within 1 m, or just reached by navigate() (big objects' centres lie further).
+        here = [i for i in sorted(view.nearby_ids | past.reached_objects) if matches(i)]
         if any(context_met(i) for i in here):
             which = next(i for i in here if context_met(i))
             return said, rng.choice(_DONE).format(goal=pretty, id=which), "done()"

@@ -1,0 +1,168 @@
+"""The closed-loop run: the whole node graph in the simulator, scored with the paper's metrics.
+
+One in-process graph per task (a home and a sequence of goals): simulator, scene-graph builder,
+prompt composer, VLM decider, navigator, and in low-level quadruped mode the SRU planner. The
+navigator decides when a goal is done; the simulator's ground truth only scores it (within the
+success distance of a valid goal object and seeing it). Every topic the graph publishes, except
+the raw sensor streams, can be recorded into an output bag.
+"""
+
+from __future__ import annotations
+
+import logging
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+from localnav_ros.closedloop.simulation import Simulation, SimulationConfig
+from localnav_ros.msgs import make, msg_type
+from localnav_ros.runtime import InProcessRuntime
+from localnav_ros.sim.agents import BodyPose
+from localnav_ros.sim.episodes import SequentialTask, is_success, shortest_route
+from localnav_ros.sim.home import Home
+from localnav_ros.sim.metrics import EpisodeMetrics, episode_metrics
+from localnav_ros.sim.render import LineOfSight
+from localnav_ros.sim.routes import route_length_m
+
+_log = logging.getLogger(__name__)
+_NAV_STATUS = msg_type("localnav_msgs/msg/NavStatus")
+CONFIG_DIR = Path(__file__).resolve().parents[2] / "config"
+
+OUTPUT_TOPICS = (
+    "/localnav/task", "/localnav/dsg", "/localnav/scene_graph/markers", "/localnav/decision_request",
+    "/localnav/prompt", "/localnav/decision", "/localnav/point_goal", "/localnav/pose_command",
+    "/localnav/status", "/localnav/planner_status", "/cmd_vel",
+)
+"""What the graph publishes; recorded into outputs.mcap (sensor streams are the simulator's)."""
+
+
+@dataclass(frozen=True)
+class RunConfig:
+    """A closed-loop run's knobs; decider options go to the vlm_decider node as parameters.
+
+    Attributes:
+        platform: handheld or quadruped.
+        mode: privileged (teleport, decisions scored apart from locomotion) or lowlevel.
+        decider: parameter overrides of the vlm_decider node (backend, llama_cpp.model_path, ...).
+        parameter_files: ROS parameter YAML files for every node (config/sim.yaml by default).
+        max_leg_s: sim seconds one goal may take before it counts as failed.
+        seed: seeds the depth noise, VIO and the decider's sampling.
+    """
+
+    platform: str = "handheld"
+    mode: str = "privileged"
+    decider: dict[str, Any] = field(default_factory=lambda: {"backend": "llama_cpp"})
+    parameter_files: tuple[Path, ...] = (CONFIG_DIR / "sim.yaml",)
+    max_leg_s: float = 400.0
+    seed: int = 0
+
+
+@dataclass
+class _Leg:
+    episode: Any
+    start: BodyPose
+    start_path_m: float
+    start_collisions: int
+    tokens: list[int] = field(default_factory=list)
+    seconds: list[float] = field(default_factory=list)
+    navigated: list[int] = field(default_factory=list)
+    result: EpisodeMetrics | None = None
+
+
+def build_graph(runtime: InProcessRuntime, sim: Simulation, config: RunConfig) -> dict[str, Any]:
+    """The nodes of the closed loop, constructed on runtime (imports kept here: nodes are heavy)."""
+    from nodes.navigator import NavigatorNode
+    from nodes.prompt_composer import PromptComposerNode
+    from nodes.scene_graph_builder import SceneGraphBuilderNode
+    from nodes.simulator import SimulatorNode
+    from nodes.vlm_decider import VlmDeciderNode
+
+    graph: dict[str, Any] = {
+        "simulator": SimulatorNode(runtime, sim),
+        "scene_graph_builder": SceneGraphBuilderNode(runtime),
+        "prompt_composer": PromptComposerNode(runtime),
+        "vlm_decider": VlmDeciderNode(runtime, seed=config.seed, **config.decider),
+        "navigator": NavigatorNode(runtime, mode="handheld" if config.platform == "handheld" else "robot"),
+    }
+    if config.mode == "lowlevel" and config.platform == "quadruped":
+        from nodes.sru_planner import SruPlannerNode
+
+        graph["sru_planner"] = SruPlannerNode(runtime, platform="quadruped", require_enable=False)
+    return graph
+
+
+class TaskRun:
+    """Runs one sequential task through the graph and scores each goal as it ends."""
+
+    def __init__(self, home: Home, task: SequentialTask, config: RunConfig,
+                 taps: Callable[[InProcessRuntime], None] | None = None) -> None:
+        self.home, self.task, self.config = home, task, config
+        self.runtime = InProcessRuntime(parameter_files=list(config.parameter_files))
+        self.sim = Simulation(home, task.start, SimulationConfig(platform=config.platform, mode=config.mode, seed=config.seed))
+        self.los = LineOfSight(home)
+        if taps is not None:
+            taps(self.runtime)
+        self.graph = build_graph(self.runtime, self.sim, config)
+        self._episodes = {leg.episode_id: leg for leg in task.legs}
+        self._open: dict[str, _Leg] = {}
+        self.results: list[EpisodeMetrics] = []
+        self.runtime.subscribe("/localnav/status", self._on_status)
+        self.runtime.subscribe("/localnav/decision", self._on_decision)
+        task_pub = self.graph["navigator"].create_publisher("localnav_msgs/msg/Task", "/localnav/task", 10)
+        for leg in task.legs:
+            task_pub.publish(make("localnav_msgs/msg/Task", task_id=leg.episode_id, goal_text=leg.goal_text))
+
+    def _leg(self, task_id: str) -> _Leg | None:
+        if task_id not in self._open and task_id in self._episodes and not any(
+            r.episode_id == task_id for r in self.results
+        ):
+            self._open[task_id] = _Leg(self._episodes[task_id], self.sim.pose, self.sim.path_length_m, self.sim.collisions)
+        return self._open.get(task_id)
+
+    def _on_decision(self, msg: Any) -> None:
+        leg = self._leg(msg.request_id.rsplit("-", 1)[0])
+        if leg is None:
+            return
+        leg.tokens.append(int(msg.prompt_tokens) + int(msg.generated_tokens))
+        leg.seconds.append(float(msg.prompt_seconds) + float(msg.generation_seconds))
+        if msg.valid and msg.action == "navigate":
+            leg.navigated.append(int(msg.argument))
+
+    def _on_status(self, msg: Any) -> None:
+        if msg.state not in (_NAV_STATUS.SUCCEEDED, _NAV_STATUS.FAILED):
+            return
+        leg = self._leg(msg.task_id)
+        if leg is not None:
+            self._finish(msg.task_id, leg, claimed=msg.state == _NAV_STATUS.SUCCEEDED)
+
+    def _finish(self, task_id: str, leg: _Leg, claimed: bool) -> None:
+        success = claimed and is_success(self.home, leg.episode, self.sim.pose, self.los)
+        try:
+            geodesic = route_length_m(shortest_route(self.home, self.sim.grids, leg.start, leg.episode.view_points_m))
+        except Exception:  # an unreachable goal from where the leg started: SPL is 0 anyway
+            geodesic = float("inf")
+        leg.result = episode_metrics(
+            task_id, leg.episode.goal_text, success, geodesic, self.sim.path_length_m - leg.start_path_m,
+            query_tokens=leg.tokens, query_seconds=leg.seconds, navigated_object_ids=leg.navigated,
+            collisions=self.sim.collisions - leg.start_collisions,
+        )
+        self.results.append(leg.result)
+        del self._open[task_id]
+        _log.info("%s %r: %s in %d queries", task_id, leg.episode.goal_text, "success" if success else "failure", len(leg.tokens))
+
+    def run(self, on_progress: Callable[[int], None] | None = None) -> list[EpisodeMetrics]:
+        """Spin until every goal has ended or run out of time; returns one metrics entry per goal."""
+        limit_ns = self.runtime.now_ns + int(self.config.max_leg_s * 1e9) * len(self.task.legs)
+        done = 0
+        while len(self.results) < len(self.task.legs) and self.runtime.now_ns < limit_ns:
+            self.runtime.spin_for(1.0)
+            if on_progress is not None and len(self.results) > done:
+                on_progress(len(self.results) - done)
+                done = len(self.results)
+        for leg_id in self._episodes:
+            if not any(r.episode_id == leg_id for r in self.results):
+                leg = self._leg(leg_id)
+                if leg is not None:
+                    self._finish(leg_id, leg, claimed=False)
+        return sorted(self.results, key=lambda r: list(self._episodes).index(r.episode_id))
