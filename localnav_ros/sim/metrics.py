@@ -1,0 +1,111 @@
+"""ObjectNav metrics per episode and aggregated: SR, SPL, queries, repeats, tokens, latency, path, collisions.
+
+SPL follows Anderson et al. 2018, "On Evaluation of Embodied Navigation Agents": for an episode
+with success S, shortest-path length l and the agent's path length p, SPL = S * l / max(p, l);
+the aggregate is the mean over episodes.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import asdict, dataclass
+
+import numpy as np
+
+from localnav_ros.sim.errors import SimError
+
+AGGREGATED = ("success", "spl", "queries", "repeats", "tokens_per_query", "decision_seconds", "path_length_m", "collisions")
+
+
+def spl(success: bool, shortest_m: float, path_m: float) -> float:
+    """Success weighted by path length: S * l / max(p, l) (0 on failure)."""
+    if shortest_m < 0 or path_m < 0 or not np.isfinite(shortest_m) or not np.isfinite(path_m):
+        raise SimError(f"SPL needs finite non-negative lengths, got shortest {shortest_m} m and path {path_m} m")
+    if not success:
+        return 0.0
+    if max(path_m, shortest_m) == 0.0:
+        return 1.0
+    return shortest_m / max(path_m, shortest_m)
+
+
+def count_repeats(navigated_object_ids: Sequence[int]) -> int:
+    """Navigations to an object that was already navigated to earlier in the episode."""
+    seen: set[int] = set()
+    repeats = 0
+    for oid in navigated_object_ids:
+        repeats += oid in seen
+        seen.add(oid)
+    return repeats
+
+
+def polyline_length_m(points_m: Sequence[Sequence[float]]) -> float:
+    """Length of a trajectory of 2D or 3D points in metres."""
+    p = np.asarray(points_m, dtype=float)
+    return float(np.linalg.norm(np.diff(p, axis=0), axis=1).sum()) if len(p) > 1 else 0.0
+
+
+@dataclass(frozen=True)
+class EpisodeMetrics:
+    """One episode's outcome in the summary.json layout (goal first, then the aggregated fields)."""
+
+    episode_id: str
+    goal: str
+    success: bool
+    spl: float
+    queries: int
+    repeats: int
+    tokens_per_query: float
+    decision_seconds: float
+    path_length_m: float
+    collisions: int
+    geodesic_m: float
+
+    def to_dict(self) -> dict:
+        """A JSON-ready dict."""
+        return asdict(self)
+
+
+def episode_metrics(
+    episode_id: str,
+    goal: str,
+    success: bool,
+    geodesic_m: float,
+    path_length_m: float,
+    *,
+    query_tokens: Sequence[int] = (),
+    query_seconds: Sequence[float] = (),
+    navigated_object_ids: Sequence[int] = (),
+    collisions: int = 0,
+) -> EpisodeMetrics:
+    """Metrics of one episode from its raw record: one entry of query_tokens / query_seconds per VLM
+    query (tokens = prompt + generated), the objects navigate() was called on, in order."""
+    if len(query_tokens) != len(query_seconds):
+        raise SimError(f"{len(query_tokens)} token counts but {len(query_seconds)} decision times; give one of each per query")
+    n = len(query_tokens)
+    return EpisodeMetrics(
+        episode_id=episode_id,
+        goal=goal,
+        success=bool(success),
+        spl=spl(success, geodesic_m, path_length_m),
+        queries=n,
+        repeats=count_repeats(navigated_object_ids),
+        tokens_per_query=float(np.mean(query_tokens)) if n else 0.0,
+        decision_seconds=float(np.mean(query_seconds)) if n else 0.0,
+        path_length_m=float(path_length_m),
+        collisions=int(collisions),
+        geodesic_m=float(geodesic_m),
+    )
+
+
+def aggregate(results: Sequence[EpisodeMetrics]) -> dict[str, float]:
+    """Means of the aggregated fields over episodes (success as the success rate), plus the count."""
+    if not results:
+        raise SimError("no episode results to aggregate; run at least one episode")
+    out = {k: float(np.mean([float(getattr(r, k)) for r in results])) for k in AGGREGATED}
+    out["episodes"] = float(len(results))
+    return out
+
+
+def summary(results: Sequence[EpisodeMetrics]) -> dict:
+    """The summary.json content: one entry per episode and an 'aggregate' entry with the means."""
+    return {"episodes": [r.to_dict() for r in results], "aggregate": aggregate(results)}

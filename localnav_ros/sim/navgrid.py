@@ -1,0 +1,256 @@
+"""2D navigation grid of one floor: occupancy, robot-radius inflation, geodesic distances, paths.
+
+Geodesics are exact shortest paths on the 8-connected grid (no corner cutting), shortened by
+line-of-sight string pulling so that their length approaches the true free-space geodesic that
+SPL is defined with (an 8-connected path alone overestimates it by up to 8 %).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import TYPE_CHECKING
+
+import numpy as np
+
+from localnav_ros.sim.boxes import inflate, occupancy_masks
+from localnav_ros.sim.errors import SimError
+
+if TYPE_CHECKING:
+    from localnav_ros.sim.home import Home
+
+XY = tuple[float, float]
+_SQRT2 = float(np.sqrt(2.0))
+_STEPS = (
+    (0, 1, 1.0),
+    (0, -1, 1.0),
+    (1, 0, 1.0),
+    (-1, 0, 1.0),
+    (1, 1, _SQRT2),
+    (1, -1, _SQRT2),
+    (-1, 1, _SQRT2),
+    (-1, -1, _SQRT2),
+)
+_CACHE_SIZE = 64
+
+
+def _slices(dr: int, dc: int) -> tuple[tuple[slice, slice], tuple[slice, slice]]:
+    """(destination, source) slices so that dst[r, c] pairs with src[r - dr, c - dc]."""
+
+    def one(d: int) -> tuple[slice, slice]:
+        return (
+            (slice(d, None), slice(None, -d))
+            if d > 0
+            else (slice(None, d), slice(-d, None)) if d < 0 else (slice(None), slice(None))
+        )
+
+    (rd, rs), (cd, cs) = one(dr), one(dc)
+    return (rd, cd), (rs, cs)
+
+
+def _move_ok(free: np.ndarray, dr: int, dc: int) -> np.ndarray:
+    """Over the destination slice: whether the step from (r - dr, c - dc) to (r, c) is allowed.
+
+    Both cells must be free and, for a diagonal step, both orthogonal neighbours too (no
+    squeezing between two obstacles that touch at a corner).
+    """
+    dst, src = _slices(dr, dc)
+    ok = free[dst] & free[src]
+    if dr and dc:
+        via_row = np.zeros_like(free)
+        d, s = _slices(dr, 0)
+        via_row[d] = free[s]  # free[r - dr, c]
+        via_col = np.zeros_like(free)
+        d, s = _slices(0, dc)
+        via_col[d] = free[s]  # free[r, c - dc]
+        ok &= via_row[dst] & via_col[dst]
+    return ok
+
+
+@dataclass(frozen=True, eq=False)
+class NavGrid:
+    """Occupancy of one floor; cell (r, c) covers origin + [c, c+1) x [r, r+1) times resolution_m.
+
+    occupied: raw obstacles (and no floor); free: cells a robot centre may occupy (obstacles
+    inflated by robot_radius_m).
+    """
+
+    origin_xy_m: XY
+    resolution_m: float
+    robot_radius_m: float
+    occupied: np.ndarray
+    free: np.ndarray
+    floor: int = 0
+    _fields: dict = field(default_factory=dict, repr=False)
+
+    @classmethod
+    def from_masks(
+        cls,
+        floor_mask: np.ndarray,
+        blocked: np.ndarray,
+        origin_xy_m: XY,
+        resolution_m: float,
+        robot_radius_m: float = 0.25,
+        floor: int = 0,
+    ) -> "NavGrid":
+        """A grid from a walkable-floor mask and an obstacle mask of the same shape."""
+        if floor_mask.shape != blocked.shape:
+            raise SimError(f"floor mask {floor_mask.shape} and obstacle mask {blocked.shape} differ; rasterise both on one grid")
+        occupied = blocked | ~floor_mask
+        free = ~inflate(occupied, robot_radius_m, resolution_m)
+        return cls(tuple(map(float, origin_xy_m)), float(resolution_m), float(robot_radius_m), occupied, free, floor)
+
+    @classmethod
+    def from_home(cls, home: "Home", resolution_m: float = 0.1, robot_radius_m: float = 0.25, floor: int = 0) -> "NavGrid":
+        """The grid of one floor of a generated home (rasterised from its boxes)."""
+        if not home.boxes:
+            raise SimError(f"home {home.seed} has no boxes (a loaded mesh); build its grid with NavGrid.from_masks")
+        if not 0 <= floor < home.n_floors:
+            raise SimError(f"floor {floor} is not in home {home.seed} with {home.n_floors} floor(s)")
+        lo = np.min([r.min_xy_m for r in home.rooms], axis=0) - 0.5
+        hi = np.max([r.max_xy_m for r in home.rooms], axis=0) + 0.5
+        shape = tuple(int(v) for v in np.ceil((hi - lo) / resolution_m))[::-1]
+        floor_cat = int(next(b.category for b in home.boxes if b.instance == 0 and abs(b.max_m[2]) < 1e-6))
+        floor_mask, blocked = occupancy_masks(home.boxes, floor * home.floor_height_m, floor_cat, shape, tuple(lo), resolution_m)
+        return cls.from_masks(floor_mask, blocked, tuple(lo), resolution_m, robot_radius_m, floor)
+
+    @property
+    def shape(self) -> tuple[int, int]:
+        """(rows, cols) of the grid."""
+        return self.free.shape
+
+    def cell(self, xy_m: XY) -> tuple[int, int]:
+        """(row, col) of the cell containing a point (may lie outside the grid)."""
+        return int(np.floor((xy_m[1] - self.origin_xy_m[1]) / self.resolution_m)), int(
+            np.floor((xy_m[0] - self.origin_xy_m[0]) / self.resolution_m)
+        )
+
+    def centre(self, cell: tuple[int, int]) -> XY:
+        """Map-frame centre of a cell."""
+        return (
+            self.origin_xy_m[0] + (cell[1] + 0.5) * self.resolution_m,
+            self.origin_xy_m[1] + (cell[0] + 0.5) * self.resolution_m,
+        )
+
+    def _inside(self, r: int, c: int) -> bool:
+        return 0 <= r < self.shape[0] and 0 <= c < self.shape[1]
+
+    def is_free(self, xy_m: XY) -> bool:
+        """Whether a robot centred at the point keeps its radius from every obstacle."""
+        r, c = self.cell(xy_m)
+        return self._inside(r, c) and bool(self.free[r, c])
+
+    def nearest_free(self, xy_m: XY) -> XY:
+        """Centre of the free cell nearest to a point (the point's own cell centre if free)."""
+        rows, cols = np.nonzero(self.free)
+        if rows.size == 0:
+            raise SimError(f"floor {self.floor} has no free cell for a robot of radius {self.robot_radius_m} m")
+        x = self.origin_xy_m[0] + (cols + 0.5) * self.resolution_m
+        y = self.origin_xy_m[1] + (rows + 0.5) * self.resolution_m
+        k = int(np.argmin((x - xy_m[0]) ** 2 + (y - xy_m[1]) ** 2))
+        return float(x[k]), float(y[k])
+
+    def distance_field(self, goals_xy_m: list[XY]) -> np.ndarray:
+        """Grid geodesic (8-connected, metres) from every cell to the nearest goal; inf where unreachable.
+
+        Goals are first moved to their nearest free cell. Cached per goal set.
+        """
+        cells = tuple(sorted({self.cell(self.nearest_free(g)) for g in goals_xy_m}))
+        if not cells:
+            raise SimError("distance_field needs at least one goal")
+        if cells in self._fields:
+            return self._fields[cells]
+        dist = np.full(self.shape, np.inf)
+        for r, c in cells:
+            dist[r, c] = 0.0
+        moves = self._moves()
+        while True:
+            before = dist.copy()
+            for dst, src, cost in moves:
+                np.minimum(dist[dst], dist[src] + cost, out=dist[dst])
+            if np.array_equal(before, dist):
+                break
+        if len(self._fields) > _CACHE_SIZE:
+            self._fields.pop(next(k for k in self._fields if k != "moves"))
+        self._fields[cells] = dist
+        return dist
+
+    def _moves(self) -> list[tuple[tuple[slice, slice], tuple[slice, slice], np.ndarray]]:
+        """Per step direction: destination and source slices and the step cost (inf where not allowed)."""
+        if "moves" not in self._fields:
+            self._fields["moves"] = [
+                (*_slices(dr, dc), np.where(_move_ok(self.free, dr, dc), w * self.resolution_m, np.inf)) for dr, dc, w in _STEPS
+            ]
+        return self._fields["moves"]
+
+    def _descend(self, dist: np.ndarray, start: tuple[int, int]) -> list[tuple[int, int]]:
+        """Cells from start down the distance field to a goal (distance 0)."""
+        path = [start]
+        r, c = start
+        res = self.resolution_m
+        while dist[r, c] > 0.0:
+            best, best_cell = dist[r, c], None
+            for dr, dc, w in _STEPS:
+                nr, nc = r + dr, c + dc
+                if not self._inside(nr, nc) or not self.free[nr, nc]:
+                    continue
+                if dr and dc and not (self.free[r + dr, c] and self.free[r, c + dc]):
+                    continue
+                if dist[nr, nc] + 1e-9 < best and abs(dist[nr, nc] + w * res - dist[r, c]) < 1e-6:
+                    best, best_cell = dist[nr, nc], (nr, nc)
+            if best_cell is None:
+                raise SimError(f"distance field descent stuck at cell {(r, c)}; the field does not match this grid")
+            r, c = best_cell
+            path.append(best_cell)
+        return path
+
+    def line_of_sight(self, a_xy_m: XY, b_xy_m: XY) -> bool:
+        """Whether the straight segment a-b stays in free cells (sampled every quarter cell)."""
+        a, b = np.asarray(a_xy_m, float), np.asarray(b_xy_m, float)
+        n = max(2, int(np.ceil(np.linalg.norm(b - a) / (self.resolution_m / 4))) + 1)
+        pts = a + np.linspace(0.0, 1.0, n)[:, None] * (b - a)
+        cols = np.floor((pts[:, 0] - self.origin_xy_m[0]) / self.resolution_m).astype(int)
+        rows = np.floor((pts[:, 1] - self.origin_xy_m[1]) / self.resolution_m).astype(int)
+        inside = (rows >= 0) & (rows < self.shape[0]) & (cols >= 0) & (cols < self.shape[1])
+        return bool(inside.all() and self.free[rows, cols].all())
+
+    def _pull(self, points: list[XY]) -> list[XY]:
+        """Drop waypoints that the previous kept one can see past (string pulling)."""
+        kept, i = [points[0]], 0
+        while i < len(points) - 1:
+            j = len(points) - 1
+            while j > i + 1 and not self.line_of_sight(points[i], points[j]):
+                j -= 1
+            kept.append(points[j])
+            i = j
+        return kept
+
+    def shortest_path_to_any(self, start_xy_m: XY, goals_xy_m: list[XY]) -> list[XY]:
+        """Shortest path [(x, y), ...] from start to the nearest of the goals.
+
+        Start and goals are first moved to their nearest free cell (an object's centre lies inside
+        an obstacle); the path runs between those cells' centres. Raises SimError when no goal is
+        reachable.
+        """
+        dist = self.distance_field(goals_xy_m)
+        start = self.cell(self.nearest_free(start_xy_m))
+        if not np.isfinite(dist[start]):
+            raise SimError(f"no goal of {list(goals_xy_m)[:4]} is reachable from {tuple(start_xy_m)} on floor {self.floor}")
+        return self._pull([self.centre(c) for c in self._descend(dist, start)])
+
+    def shortest_path(self, start_xy_m: XY, goal_xy_m: XY) -> list[XY]:
+        """Shortest path [(x, y), ...] from start to goal; raises SimError when unreachable."""
+        return self.shortest_path_to_any(start_xy_m, [goal_xy_m])
+
+    def geodesic_to_any_m(self, start_xy_m: XY, goals_xy_m: list[XY]) -> float:
+        """Length in metres of the shortest path from start to the nearest goal."""
+        return path_length_m(self.shortest_path_to_any(start_xy_m, goals_xy_m))
+
+    def geodesic_m(self, start_xy_m: XY, goal_xy_m: XY) -> float:
+        """Length in metres of the shortest path from start to goal; raises SimError when unreachable."""
+        return self.geodesic_to_any_m(start_xy_m, [goal_xy_m])
+
+
+def path_length_m(points: list[XY] | np.ndarray) -> float:
+    """Summed segment length of a polyline in metres (0 for fewer than two points)."""
+    p = np.asarray(points, dtype=float).reshape(-1, 2)
+    return float(np.linalg.norm(np.diff(p, axis=0), axis=1).sum()) if len(p) > 1 else 0.0
