@@ -16,6 +16,7 @@ class LabelSpace:
 
     names: dict[int, str]
     object_labels: frozenset[int]
+    invalid_labels: frozenset[int] = frozenset()
 
     def name(self, label: int) -> str:
         """Name of a label, or 'label_<n>' for one the file does not name."""
@@ -34,4 +35,5 @@ def load_labelspace(path: Path | str = DEFAULT_LABELSPACE) -> LabelSpace:
     data = yaml.safe_load(Path(path).read_text())
     names = {int(entry["label"]): str(entry["name"]) for entry in data.get("label_names", [])}
     objects = frozenset(int(v) for v in data.get("object_labels", names))
-    return LabelSpace(names=names, object_labels=objects)
+    invalid = frozenset(int(v) for v in data.get("invalid_labels", []))
+    return LabelSpace(names=names, object_labels=objects, invalid_labels=invalid)

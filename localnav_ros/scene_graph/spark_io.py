@@ -1,0 +1,221 @@
+"""Spark-DSG interop: our SceneGraph to a DynamicSceneGraph as Hydra writes it, and back.
+
+Layout (Hydra's): objects on layer 2 ('O'), places on layer 3 ('p', real_place=true), frontiers
+on layer 3 as non-real places ('f', real_place=false, active_frontier=true), rooms on layer 4
+('R'), one building on layer 5 ('B'). Parents as Hydra links them: building -> room -> place ->
+object. What Hydra has no attribute for (observation counts, frontier flags, the agent) rides in
+node and graph metadata, which the binary form keeps. The reader is the one path every consumer
+uses, for our graph and for real Hydra's (whose object names are ids, so pass its label space).
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from localnav_ros.scene_graph.errors import SceneGraphError
+from localnav_ros.scene_graph.labelspace import LabelSpace
+from localnav_ros.scene_graph.types import Frontier, ObjectNode, PlaceNode, RoomNode, SceneGraph
+
+OBJECTS_LAYER, PLACES_LAYER, ROOMS_LAYER, BUILDINGS_LAYER = 2, 3, 4, 5
+
+
+def _spark() -> Any:
+    try:
+        import spark_dsg
+    except ImportError as error:  # pragma: no cover - spark-dsg is a core dependency
+        raise ImportError("spark_dsg is missing; install it with `pip install spark-dsg`") from error
+    return spark_dsg
+
+
+def to_spark_dsg(graph: SceneGraph) -> Any:
+    """A spark_dsg.DynamicSceneGraph holding graph (no mesh)."""
+    dsg = _spark()
+    out = dsg.DynamicSceneGraph()
+    sym = dsg.NodeSymbol
+    for room in graph.rooms.values():
+        attrs = dsg.RoomNodeAttributes()
+        attrs.position = np.asarray(room.position_m, dtype=float)
+        attrs.name = room.label or f"R({room.id})"
+        attrs.last_update_time_ns = graph.stamp_ns
+        out.add_node(ROOMS_LAYER, sym("R", room.id), attrs)
+    for place in graph.places.values():
+        attrs = dsg.PlaceNodeAttributes()
+        attrs.position = np.asarray(place.position_m, dtype=float)
+        attrs.distance = place.distance_m
+        attrs.real_place = True
+        attrs.last_update_time_ns = graph.stamp_ns
+        out.add_node(PLACES_LAYER, sym("p", place.id), attrs)
+        if place.room_id is not None:
+            out.insert_edge(sym("R", place.room_id), sym("p", place.id))
+    for a, b in graph.place_edges:
+        out.insert_edge(sym("p", a), sym("p", b))
+    for a, b in graph.room_edges:
+        out.insert_edge(sym("R", a), sym("R", b))
+    places = sorted(graph.places.values(), key=lambda p: p.id)
+    place_xy = np.array([p.position_m[:2] for p in places]).reshape(-1, 2)
+    for obj in graph.objects.values():
+        attrs = dsg.ObjectNodeAttributes()
+        attrs.position = np.asarray(obj.position_m, dtype=float)
+        low, high = np.asarray(obj.bbox_min_m, dtype=np.float32), np.asarray(obj.bbox_max_m, dtype=np.float32)
+        attrs.bounding_box = dsg.BoundingBox(high - low, (high + low) / 2)
+        attrs.semantic_label = max(obj.category_id, 0)
+        attrs.name = obj.label
+        attrs.last_update_time_ns = graph.stamp_ns
+        attrs.metadata.set({
+            "observations": obj.observations, "room_id": obj.room_id, "attributes": list(obj.attributes),
+            # Exact box: BoundingBox keeps float32 centre and size, which round min/max.
+            "bbox_min_m": list(obj.bbox_min_m), "bbox_max_m": list(obj.bbox_max_m),
+        })
+        out.add_node(OBJECTS_LAYER, sym("O", obj.id), attrs)
+        if len(places):
+            parent = places[int(np.argmin(np.linalg.norm(place_xy - obj.position_m[:2], axis=1)))]
+            out.insert_edge(sym("p", parent.id), sym("O", obj.id))
+    for frontier in graph.frontiers.values():
+        attrs = dsg.PlaceNodeAttributes()
+        attrs.position = np.asarray(frontier.position_m, dtype=float)
+        attrs.real_place = False
+        attrs.active_frontier = True
+        attrs.num_frontier_voxels = frontier.size_voxels
+        attrs.last_update_time_ns = graph.stamp_ns
+        attrs.metadata.set(
+            {"near_door": frontier.near_door, "near_stairs": frontier.near_stairs, "room_id": frontier.room_id}
+        )
+        out.add_node(PLACES_LAYER, sym("f", frontier.id), attrs)
+    building = dsg.SemanticNodeAttributes()
+    centres = [r.position_m for r in graph.rooms.values()] or [(0.0, 0.0, 0.0)]
+    building.position = np.mean(np.asarray(centres, dtype=float), axis=0)
+    building.name = "B(0)"
+    out.add_node(BUILDINGS_LAYER, sym("B", 0), building)
+    for room_id in graph.rooms:
+        out.insert_edge(sym("B", 0), sym("R", room_id))
+    out.metadata.set(
+        {
+            "stamp_ns": graph.stamp_ns,
+            "agent_position_m": list(graph.agent_position_m) if graph.agent_position_m is not None else None,
+            "current_room_id": graph.current_room_id,
+        }
+    )
+    return out
+
+
+def node_symbol_values(category: str, indices: list[int]) -> list[int]:
+    """Spark-DSG NodeSymbol values (as DsgUpdate.deleted_nodes holds them) of nodes 'O'/'R'/... indices."""
+    symbol = _spark().NodeSymbol
+    return [int(symbol(category, int(index)).value) for index in indices]
+
+
+def to_dsg_bytes(graph: SceneGraph) -> bytes:
+    """The hydra_msgs/DsgUpdate payload: DynamicSceneGraph.to_binary(include_mesh=False)."""
+    return bytes(to_spark_dsg(graph).to_binary(include_mesh=False))
+
+
+def from_spark_dsg(dsg_graph: Any, labelspace: LabelSpace | None = None) -> SceneGraph:
+    """Our SceneGraph from a DynamicSceneGraph (ours or Hydra's); labelspace names the objects."""
+    dsg = _spark()
+    meta = dsg_graph.metadata.get() or {}
+    graph = SceneGraph(stamp_ns=int(meta.get("stamp_ns") or 0))
+    if meta.get("agent_position_m") is not None:
+        graph.agent_position_m = tuple(float(v) for v in meta["agent_position_m"])
+    graph.current_room_id = meta.get("current_room_id")
+
+    def parent_of(node: Any, layer: int) -> int | None:
+        if not node.has_parent():
+            return None
+        parent = dsg_graph.get_node(node.get_parent())
+        return int(parent.id.category_id) if parent.layer == layer else None
+
+    if dsg_graph.has_layer(ROOMS_LAYER):
+        for node in dsg_graph.get_layer(ROOMS_LAYER).nodes:
+            children = [dsg.NodeSymbol(c) for c in node.children()]
+            place_ids = tuple(sorted(int(c.category_id) for c in children if c.category == "p"))
+            name = node.attributes.name
+            label = "" if name == str(node.id) else name
+            graph.rooms[int(node.id.category_id)] = RoomNode(
+                id=int(node.id.category_id), position_m=_xyz(node.attributes.position), label=label, place_ids=place_ids
+            )
+        for edge in dsg_graph.get_layer(ROOMS_LAYER).edges:
+            graph.room_edges.append(tuple(sorted((dsg.NodeSymbol(edge.source).category_id, dsg.NodeSymbol(edge.target).category_id))))
+    if dsg_graph.has_layer(PLACES_LAYER):
+        layer = dsg_graph.get_layer(PLACES_LAYER)
+        for node in layer.nodes:
+            attrs, node_id = node.attributes, int(node.id.category_id)
+            if getattr(attrs, "real_place", True):
+                graph.places[node_id] = PlaceNode(
+                    id=node_id, position_m=_xyz(attrs.position), room_id=parent_of(node, ROOMS_LAYER),
+                    distance_m=float(getattr(attrs, "distance", 0.0)),
+                )
+            elif getattr(attrs, "active_frontier", False):
+                info = attrs.metadata.get() or {}
+                room = info.get("room_id", parent_of(node, ROOMS_LAYER))
+                graph.frontiers[node_id] = Frontier(
+                    id=node_id, position_m=_xyz(attrs.position), size_voxels=int(attrs.num_frontier_voxels),
+                    near_door=bool(info.get("near_door", False)), near_stairs=bool(info.get("near_stairs", False)),
+                    room_id=room,
+                )
+        for edge in layer.edges:
+            a, b = dsg.NodeSymbol(edge.source), dsg.NodeSymbol(edge.target)
+            if int(a.category_id) in graph.places and int(b.category_id) in graph.places and a.category == b.category == "p":
+                graph.place_edges.append((int(a.category_id), int(b.category_id)))
+    if dsg_graph.has_layer(OBJECTS_LAYER):
+        for node in dsg_graph.get_layer(OBJECTS_LAYER).nodes:
+            graph.objects[int(node.id.category_id)] = _object(node, dsg_graph, graph, labelspace)
+    return graph
+
+
+def _object(node: Any, dsg_graph: Any, graph: SceneGraph, labelspace: LabelSpace | None) -> ObjectNode:
+    attrs = node.attributes
+    info = attrs.metadata.get() or {}
+    label_id = int(attrs.semantic_label)
+    if labelspace is not None:
+        label = labelspace.name(label_id)
+    else:
+        label = attrs.name if attrs.name and attrs.name != str(node.id) else f"label_{label_id}"
+    room = info.get("room_id")
+    if room is None and node.has_parent():
+        parent = dsg_graph.get_node(node.get_parent())
+        if parent.layer == ROOMS_LAYER:
+            room = int(parent.id.category_id)
+        elif parent.layer == PLACES_LAYER and int(parent.id.category_id) in graph.places:
+            room = graph.places[int(parent.id.category_id)].room_id
+    box = attrs.bounding_box
+    low, high = (box.min, box.max) if box.is_valid() else (attrs.position, attrs.position)
+    return ObjectNode(
+        id=int(node.id.category_id),
+        label=label,
+        position_m=_xyz(attrs.position),
+        bbox_min_m=_xyz(info.get("bbox_min_m", low)),
+        bbox_max_m=_xyz(info.get("bbox_max_m", high)),
+        observations=int(info.get("observations", 1)),
+        room_id=room,
+        category_id=label_id,
+        attributes=tuple(info.get("attributes", ())),
+    )
+
+
+def _xyz(values: Any) -> tuple[float, float, float]:
+    x, y, z = (float(v) for v in np.asarray(values).reshape(3))
+    return (x, y, z)
+
+
+def from_dsg_bytes(data: bytes, labelspace: LabelSpace | None = None) -> SceneGraph:
+    """Our SceneGraph from a DsgUpdate payload (DynamicSceneGraph binary)."""
+    try:
+        dsg_graph = _spark().DynamicSceneGraph.from_binary(bytes(data))
+    except Exception as error:  # spark_dsg raises bare RuntimeErrors on corrupt input
+        raise SceneGraphError(f"{len(data)} bytes are not a Spark-DSG binary graph: {error}") from error
+    return from_spark_dsg(dsg_graph, labelspace)
+
+
+def load_scene_graph(path: Path | str, labelspace: LabelSpace | None = None) -> SceneGraph:
+    """Read a saved Spark-DSG graph (JSON, or binary as `save` or a DsgUpdate payload writes it)."""
+    path = Path(path)
+    if not path.is_file():
+        raise SceneGraphError(f"scene graph file {path} does not exist; give a Spark-DSG .json or binary file")
+    try:
+        dsg_graph = _spark().DynamicSceneGraph.load(str(path))
+    except Exception:
+        return from_dsg_bytes(path.read_bytes(), labelspace)
+    return from_spark_dsg(dsg_graph, labelspace)

@@ -1,0 +1,84 @@
+"""The builder node in-process: camera_info, tf_static, odometry, depth and labels in; DsgUpdate out."""
+
+import logging
+
+import numpy as np
+
+from localnav_ros.geometry import R_BODY_OPTICAL, matrix_to_quat
+from localnav_ros.msgs import header, make, numpy_to_image
+from localnav_ros.runtime import InProcessRuntime
+from localnav_ros.scene_graph import from_dsg_bytes, load_labelspace
+from nodes.scene_graph_builder import SceneGraphBuilderNode
+
+S = 1_000_000_000
+W, H = 64, 48
+
+
+def camera_info(stamp_ns):
+    return make("sensor_msgs/msg/CameraInfo", header=header(stamp_ns, "zed_left_camera_frame_optical"), width=W,
+                height=H, k=np.array([50.0, 0, 32.0, 0, 50.0, 24.0, 0, 0, 1]))
+
+
+def tf_static():
+    def transform(parent, child, R, t):
+        q = matrix_to_quat(R)
+        return make("geometry_msgs/msg/TransformStamped", header=header(0, parent), child_frame_id=child,
+                    transform=make("geometry_msgs/msg/Transform",
+                                   translation=make("geometry_msgs/msg/Vector3", x=t[0], y=t[1], z=t[2]),
+                                   rotation=make("geometry_msgs/msg/Quaternion", x=q[0], y=q[1], z=q[2], w=q[3])))
+    return make("tf2_msgs/msg/TFMessage", transforms=[
+        transform("zed_camera_link", "zed_left_camera_frame", np.eye(3), (0.0, 0.06, 0.0)),
+        transform("zed_left_camera_frame", "zed_left_camera_frame_optical", R_BODY_OPTICAL, (0.0, 0.0, 0.0)),
+    ])
+
+
+def odometry(stamp_ns):
+    pose = make("geometry_msgs/msg/Pose", position=make("geometry_msgs/msg/Point", z=1.0),
+                orientation=make("geometry_msgs/msg/Quaternion", w=1.0))
+    return make("nav_msgs/msg/Odometry", header=header(stamp_ns, "odom"), child_frame_id="zed_camera_link",
+                pose=make("geometry_msgs/msg/PoseWithCovariance", pose=pose))
+
+
+def images(stamp_ns):
+    depth = np.full((H, W), 2.0, dtype=np.float32)
+    labels = np.full((H, W), 1, dtype=np.uint16)
+    labels[10:40, 20:44] = 3
+    depth[10:40, 20:44] = 1.5
+    return (numpy_to_image(depth, "32FC1", header(stamp_ns, "zed_left_camera_frame_optical")),
+            numpy_to_image(labels, "mono16", header(stamp_ns, "zed_left_camera_frame_optical")))
+
+
+def run(with_camera_info=True):
+    runtime = InProcessRuntime()
+    node = SceneGraphBuilderNode(runtime, rate_hz=2.0)
+    updates = []
+    runtime.subscribe("/localnav/dsg", updates.append)
+    runtime.publish("/tf_static", tf_static(), 0)
+    for k in range(1, 9):
+        stamp = k * S // 10
+        if with_camera_info:
+            runtime.publish("/zed/zed_node/rgb/color/rect/camera_info", camera_info(stamp), stamp)
+        runtime.publish("/zed/zed_node/odom", odometry(stamp), stamp)
+        depth, labels = images(stamp)
+        runtime.publish("/zed/zed_node/depth/depth_registered", depth, stamp)
+        runtime.publish("/localnav/semantics", labels, stamp)
+    runtime.spin_until(2 * S)
+    return node, updates
+
+
+def test_node_publishes_a_dsg_update_with_the_chair_it_saw():
+    node, updates = run()
+    assert node.builder.frame_counts["integrated"] == 8
+    assert [u.sequence_number for u in updates] == list(range(1, len(updates) + 1)) and updates[0].full_update
+    graph = from_dsg_bytes(bytes(np.asarray(updates[-1].layer_contents, dtype=np.uint8)), load_labelspace())
+    chairs = [o for o in graph.objects.values() if o.label == "chair"]
+    assert len(chairs) == 1
+    assert abs(chairs[0].position_m[0] - 1.5) < 0.15 and abs(chairs[0].position_m[2] - 1.0) < 0.2
+
+
+def test_node_without_camera_info_waits_and_warns_once(caplog):
+    with caplog.at_level(logging.WARNING):
+        node, updates = run(with_camera_info=False)
+    assert node.builder.map.frames_integrated == 0 and updates == []
+    assert node.frames.drops["no_camera_info"] == 8
+    assert sum("no camera_info yet" in r.getMessage() for r in caplog.records) == 1

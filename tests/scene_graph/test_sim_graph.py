@@ -1,0 +1,80 @@
+"""Objects, rooms and frontiers from simulated tours, scored against the home's ground truth."""
+
+import numpy as np
+
+from localnav_ros.scene_graph import SceneGraphBuilder, SceneGraphConfig, from_dsg_bytes, load_labelspace, to_dsg_bytes
+from localnav_ros.scene_graph.evaluation import score
+
+
+def test_explored_home_objects_meet_the_recall_precision_and_centroid_targets(explored_home):
+    graph = explored_home.builder.update(1)
+    accuracy = score(graph, explored_home.home, explored_home.record.seen_object_ids)
+    assert accuracy.object_recall >= 0.9
+    assert accuracy.object_precision >= 0.9
+    assert accuracy.median_centroid_error_m < 0.2
+
+
+def test_explored_home_rooms_match_the_truth(explored_home):
+    graph = explored_home.builder.update(1)
+    accuracy = score(graph, explored_home.home, explored_home.record.seen_object_ids)
+    assert accuracy.rooms_true == len(explored_home.home.rooms)
+    assert abs(accuracy.rooms_predicted - accuracy.rooms_true) <= 1
+    assert accuracy.place_room_accuracy >= 0.85
+    assert all(o.room_id in graph.rooms for o in graph.objects.values() if o.room_id is not None)
+
+
+def test_every_doorway_into_unexplored_space_has_a_frontier(half_explored_home):
+    graph = half_explored_home.builder.update(1)
+    accuracy = score(graph, half_explored_home.home, half_explored_home.record.seen_object_ids)
+    assert accuracy.doors_to_unexplored >= 1
+    assert accuracy.doors_with_frontier == accuracy.doors_to_unexplored
+    assert all(f.size_voxels >= 45 for f in graph.frontiers.values())
+    assert any(f.near_door for f in graph.frontiers.values())
+
+
+def test_a_fully_explored_home_has_few_frontiers_left(explored_home, half_explored_home):
+    explored = explored_home.builder.update(1)
+    half = half_explored_home.builder.update(1)
+    assert sum(f.size_voxels for f in explored.frontiers.values()) < sum(f.size_voxels for f in half.frontiers.values())
+
+
+def test_ids_stay_stable_across_updates_and_revisits(explored_home):
+    builder = explored_home.builder
+    first = builder.update(1)
+    second = builder.update(2)
+    assert first.objects.keys() == second.objects.keys() and first.rooms.keys() == second.rooms.keys()
+    assert first.frontiers.keys() == second.frontiers.keys()
+    revisit = SceneGraphBuilder(SceneGraphConfig(), load_labelspace())
+    half = len(explored_home.frames) // 2
+    for frame in explored_home.frames[:half]:
+        revisit.integrate(frame)
+    early = revisit.update(1)
+    for frame in explored_home.frames[half:]:
+        revisit.integrate(frame)
+    late = revisit.update(2)
+    kept = [i for i, o in early.objects.items() if i in late.objects and late.objects[i].label == o.label]
+    assert len(kept) >= 0.8 * len(early.objects)
+
+
+def test_the_agent_is_in_the_room_of_its_last_pose(explored_home):
+    graph = explored_home.builder.update(1)
+    x, y, _ = graph.agent_position_m
+    nearest = min(graph.places.values(), key=lambda p: np.hypot(p.position_m[0] - x, p.position_m[1] - y))
+    assert graph.current_room_id is not None and graph.current_room_id == nearest.room_id
+
+
+def test_the_built_graph_survives_the_dsg_update_round_trip(explored_home):
+    graph = explored_home.builder.update(1)
+    back = from_dsg_bytes(to_dsg_bytes(graph), load_labelspace())
+    assert back.objects == graph.objects and back.rooms == graph.rooms and back.frontiers == graph.frontiers
+    assert back.places == graph.places and sorted(back.place_edges) == sorted(graph.place_edges)
+
+
+def test_the_same_frames_give_byte_identical_graphs(explored_home):
+    payloads = []
+    for _ in range(2):
+        builder = SceneGraphBuilder(SceneGraphConfig(), load_labelspace())
+        for frame in explored_home.frames[:20]:
+            builder.integrate(frame)
+        payloads.append(to_dsg_bytes(builder.update(7)))
+    assert payloads[0] == payloads[1]
