@@ -18,7 +18,7 @@ $(STAMP): pyproject.toml
 	# torch first, pinned, so pip takes the CPU build instead of a multi-GB CUDA one.
 	$(PY) -m pip install -q "torch==2.13.0"
 	# llama-cpp-python builds llama.cpp from source here (about 13 minutes on 2 cores; pip caches the wheel).
-	$(PY) -m pip install -q -e ".[training,test]"
+	$(PY) -m pip install -q -e ".[training,segmentation,test]"
 	touch $(STAMP)
 
 demo: setup

@@ -1,0 +1,1 @@
+"""The node executables: one thin rclpy-shaped node per file (console scripts localnav-<node>)."""

@@ -1,0 +1,49 @@
+# Unitree A2-W with a ZED2i on its front mount (launch/quadruped.launch.py): the handheld graph plus
+# the SRU point-goal planner and the sport-API bridge. The planner moves nothing until
+# /localnav/enable (std_msgs/Bool) is true: the operator's deadman.
+segmenter:
+  ros__parameters:
+    model_path: /models/segmenter
+    device: cuda
+    max_rate_hz: 2.0
+scene_graph_builder:
+  ros__parameters:
+    voxel_size_m: 0.05                     # paper
+    frontier_split_scale_m: 0.5            # paper
+    min_frontier_voxels: 45                # paper
+    room_modularity_gamma: 2.0             # paper
+    obstacle_band_m: [0.1, 0.8]            # the A2-W passes under tables higher than 0.8 m
+    map_frame: odom
+    base_frame: zed_camera_link
+    rate_hz: 2.0
+prompt_composer:
+  ros__parameters:
+    style: normal
+    tokenizer_gguf_path: smollm2
+vlm_decider:
+  ros__parameters:
+    backend: llama_cpp
+    sampling:
+      temperature: 0.7                     # paper
+      top_p: 0.8                           # paper
+      top_k: 20                            # paper
+navigator:
+  ros__parameters:
+    mode: robot
+    goal_tolerance_m: 0.75                 # the SRU planner's tolerance, so both agree on arrival
+sru_planner:
+  ros__parameters:
+    platform: quadruped
+    rate_hz: 5.0                           # SRU deployment rate
+    goal_tolerance_m: 0.75
+    camera_forward_offset_m: 0.30          # camera ahead of base_link: match mount_x_m of the launch file
+    robot_half_width_m: 0.2
+    stop_distance_m: 0.4
+    require_enable: true
+    base_frame: base_link
+    odom_frame: odom
+a2_bridge:
+  ros__parameters:
+    rate_hz: 20.0
+    command_timeout_s: 0.5                 # community A2 bridges drop commands older than 500 ms
+    request_topic: api/sport/request
