@@ -38,7 +38,8 @@ class BagWriter:
     """A rosbag2 bag folder holding one MCAP file; use as a context manager.
 
     Args:
-        path: the bag folder to create (must not exist).
+        path: the bag folder to create (must not exist); a path ending in .mcap writes that one
+            file alone, without metadata.yaml (`ros2 bag play` and our reader take it as a bag).
         chunk_size: MCAP chunk size in bytes; each chunk is zstd-compressed.
     """
 
@@ -53,9 +54,14 @@ class BagWriter:
         self.path = Path(self.path)
         if self.path.exists():
             raise BagError(f"{self.path} exists; remove it or choose another output path")
-        self.path.mkdir(parents=True)
-        self._file_name = f"{self.path.name}_0.mcap"
-        self._stream = (self.path / self._file_name).open("wb")
+        self._single_file = self.path.suffix == ".mcap"
+        if self._single_file:
+            self.path.parent.mkdir(parents=True, exist_ok=True)
+            self._stream = self.path.open("wb")
+        else:
+            self.path.mkdir(parents=True)
+            self._file_name = f"{self.path.name}_0.mcap"
+            self._stream = (self.path / self._file_name).open("wb")
         self._writer = Writer(self._stream, chunk_size=self.chunk_size, compression=CompressionType.ZSTD)
         self._writer.start(profile="ros2", library="localnav_ros")
 
@@ -98,6 +104,8 @@ class BagWriter:
             return
         self._writer.finish()
         self._stream.close()
+        if self._single_file:
+            return
         start = self._start_ns or 0
         info = {
             "version": 9,

@@ -96,9 +96,9 @@ class TaskRun:
     """Runs one sequential task through the graph and scores each goal as it ends."""
 
     def __init__(self, home: Home, task: SequentialTask, config: RunConfig,
-                 taps: Callable[[InProcessRuntime], None] | None = None) -> None:
+                 taps: Callable[[InProcessRuntime], None] | None = None, start_ns: int = 0) -> None:
         self.home, self.task, self.config = home, task, config
-        self.runtime = InProcessRuntime(parameter_files=list(config.parameter_files))
+        self.runtime = InProcessRuntime(parameter_files=list(config.parameter_files), start_ns=start_ns)
         self.sim = Simulation(home, task.start, SimulationConfig(platform=config.platform, mode=config.mode, seed=config.seed))
         self.los = LineOfSight(home)
         if taps is not None:

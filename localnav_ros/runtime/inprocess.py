@@ -180,7 +180,7 @@ class InProcessRuntime:
 
     def _check_type(self, topic: str, typename: str) -> None:
         known = {p.typename for p in self._publishers.get(topic, [])} | {
-            s.typename for s in self._subscriptions.get(topic, [])
+            s.typename for s in self._subscriptions.get(topic, []) if s.typename  # taps take any type
         }
         if known and typename not in known:
             raise RuntimeGraphError(f"topic {topic} already carries {sorted(known)}, not {typename}")

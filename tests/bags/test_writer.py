@@ -86,3 +86,10 @@ def test_a_corrupted_chunk_stops_the_read_with_a_clear_error(tmp_path):
     bad.write_bytes(bytes(data))
     with pytest.raises(BagError, match="stopped after"):
         list(read_bag(bad))
+
+
+def test_a_path_ending_in_mcap_writes_one_file_without_metadata(tmp_path):
+    with BagWriter(tmp_path / "out" / "outputs.mcap") as writer:
+        writer.write("/x", "std_msgs/msg/String", 5, make("std_msgs/msg/String", data="hi"))
+    assert sorted(p.name for p in (tmp_path / "out").iterdir()) == ["outputs.mcap"]
+    assert [m.decode().data for m in read_bag(tmp_path / "out" / "outputs.mcap")] == ["hi"]

@@ -152,3 +152,12 @@ def test_a_malformed_parameter_file_names_itself(tmp_path):
     path.write_text("talker:\n  rate_hz: 5\n")
     with pytest.raises(RuntimeGraphError, match="bad.yaml.*no 'ros__parameters'"):
         InProcessRuntime(parameter_files=[path])
+
+
+def test_a_tap_subscribed_before_any_node_does_not_fix_the_topic_type():
+    rt = InProcessRuntime()
+    heard = []
+    rt.subscribe("/chatter", lambda m: heard.append(m.data))
+    Talker(rt, rate_hz=2.0)
+    rt.spin_until(500_000_000)
+    assert heard == ["1@500000000"]

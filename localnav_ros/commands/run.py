@@ -1,0 +1,108 @@
+"""`localnav run`: the whole graph closed-loop in the simulator, for a scenario or an episode set."""
+
+from __future__ import annotations
+
+import argparse
+import json
+from pathlib import Path
+
+from tqdm import tqdm
+
+from localnav_ros.bags import BagWriter, Recorder
+from localnav_ros.closedloop.runner import OUTPUT_TOPICS, RunConfig, TaskRun
+from localnav_ros.closedloop.scenarios import episode_tasks, scenario
+from localnav_ros.sim.metrics import summary
+
+GAP_NS = 1_000_000_000
+"""Sim time between tasks in one output bag, so log times keep increasing."""
+
+
+def add_parser(subparsers: argparse._SubParsersAction) -> None:
+    parser = subparsers.add_parser("run", help="run the graph closed-loop in the simulator")
+    add_run_arguments(parser)
+    parser.add_argument("scenario", nargs="?", help="a scenario of config/scenarios.yaml (else an episode set)")
+    parser.add_argument("--episodes", type=int, default=10, help="episodes of the set (no scenario given)")
+    parser.add_argument("--split", choices=("train", "val", "test"), default="val")
+    parser.set_defaults(run=run)
+
+
+def add_run_arguments(parser: argparse.ArgumentParser) -> None:
+    """Options shared by run and eval."""
+    parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--mode", choices=("privileged", "lowlevel"), default="privileged")
+    parser.add_argument("--platform", choices=("handheld", "quadruped"), help="default: the scenario's, else handheld")
+    parser.add_argument("--decider", choices=("llama_cpp", "openai", "replay", "teacher"), default="llama_cpp")
+    parser.add_argument("--model", default="", help="GGUF for llama_cpp (default: the embedded SmolLM2-135M-Instruct)")
+    parser.add_argument("--lora", default="", help="LoRA adapter GGUF on top of the model")
+    parser.add_argument("--max-leg-s", type=float, default=400.0, help="sim seconds one goal may take")
+    parser.add_argument("--out", type=Path, default=Path("out/run"), help="folder for summary.json and outputs.mcap")
+    parser.add_argument("--rerun", type=Path, help="also write a rerun recording (.rrd) of the run")
+
+
+def decider_overrides(args: argparse.Namespace) -> dict:
+    overrides: dict = {"backend": args.decider}
+    if args.model:
+        overrides["llama_cpp.model_path"] = args.model
+    if args.lora:
+        overrides["llama_cpp.lora_path"] = args.lora
+    return overrides
+
+
+def run_tasks(tasks: list, args: argparse.Namespace, platform: str) -> dict:
+    """Run every (home, task) pair, recording outputs; returns the summary.json content."""
+    config = RunConfig(platform=platform, mode=args.mode, decider=decider_overrides(args),
+                       max_leg_s=args.max_leg_s, seed=args.seed)
+    args.out.mkdir(parents=True, exist_ok=True)
+    bag_path = args.out / "outputs.mcap"
+    if bag_path.exists():
+        bag_path.unlink()
+    results = []
+    rerun = None
+    start_ns = 0
+    total = sum(len(task.legs) for _, task in tasks)
+    with BagWriter(bag_path) as writer, tqdm(total=total, desc="goals", unit="goal") as bar:
+        for home, task in tasks:
+            def taps(runtime):
+                nonlocal rerun
+                Recorder(runtime, writer, OUTPUT_TOPICS)
+                if args.rerun is not None:
+                    from localnav_ros.viz import attach_rerun
+
+                    rerun = attach_rerun(runtime, args.rerun)
+
+            run = TaskRun(home, task, config, taps=taps, start_ns=start_ns)
+            task_results = run.run(on_progress=bar.update)
+            results += task_results
+            successes = sum(r.success for r in results)
+            bar.set_postfix(sr=f"{successes / len(results):.2f}")
+            start_ns = run.runtime.now_ns + GAP_NS
+    if rerun is not None:
+        rerun.close()
+    content = summary(results)
+    (args.out / "summary.json").write_text(json.dumps(content, indent=2) + "\n")
+    return content
+
+
+def print_summary(content: dict, out: Path) -> None:
+    print(f"{'episode':<34} {'goal':<34} {'ok':>3} {'spl':>5} {'queries':>7} {'repeats':>7} {'tokens':>7} {'decide_s':>8}")
+    for entry in content["episodes"]:
+        print(f"{entry['episode_id']:<34} {entry['goal'][:34]:<34} {'yes' if entry['success'] else 'no':>3} "
+              f"{entry['spl']:5.2f} {entry['queries']:7d} {entry['repeats']:7d} {entry['tokens_per_query']:7.1f} "
+              f"{entry['decision_seconds']:8.2f}")
+    agg = content["aggregate"]
+    print(f"SR {agg['success']:.2f}  SPL {agg['spl']:.2f}  queries {agg['queries']:.1f}  repeats {agg['repeats']:.2f}  "
+          f"tokens/query {agg['tokens_per_query']:.1f}  decision {agg['decision_seconds']:.2f} s  "
+          f"over {int(agg['episodes'])} goals; wrote {out / 'summary.json'} and {out / 'outputs.mcap'}")
+
+
+def run(args: argparse.Namespace) -> int:
+    if args.scenario:
+        chosen = scenario(args.scenario)
+        tasks = [chosen.build(args.seed)]
+        platform = args.platform or chosen.platform
+    else:
+        tasks = episode_tasks(args.split, args.episodes, args.seed)
+        platform = args.platform or "handheld"
+    content = run_tasks(tasks, args, platform)
+    print_summary(content, args.out)
+    return 0
