@@ -1,4 +1,4 @@
-"""The navigator on a small generated simulator home, moved by the simulator's privileged mover.
+"""The navigator on a small generated simulator home, moved by the closed loop's privileged mode.
 
 The scene graph is the home's ground truth (places every 0.5 m on the free navigation grid,
 rooms, objects), so these tests check the action semantics against the simulator's own geometry
@@ -10,7 +10,8 @@ import math
 import numpy as np
 import pytest
 
-from localnav_ros.closedloop.privileged import PrivilegedMover
+from localnav_ros.closedloop.simulation import Simulation
+from localnav_ros.sim.agents import BodyPose
 from localnav_ros.navigation.navigator import Navigator
 from localnav_ros.navigation.navigator_types import DecisionIn, DecisionRequestOut, NavState, PointGoalOut
 from localnav_ros.scene_graph.types import ObjectNode, PlaceNode, RoomNode, SceneGraph
@@ -61,35 +62,37 @@ def footprint_distance_m(obj, x, y):
 
 
 def run_episode(world, answers, start_xy=(1.0, 1.0)):
-    """Answer each request, once the mover has settled, with the next (action, argument); the mover
+    """Answer each request, once the carrier has settled, with the next (action, argument); the carrier
     takes one step per 0.5 s. Returns the navigator, its requests, each settled pose (x, y, yaw)
-    and where the mover was as each request went out (x, y)."""
-    _, grid, graph = world
-    mover = PrivilegedMover(grid, start_xy[0], start_xy[1], 0.0)
+    and where the carrier was as each request went out (x, y)."""
+    home, grid, graph = world
+    sim = Simulation(home, BodyPose(start_xy[0], start_xy[1], 0.0))
     nav, now, answers = Navigator(), 0, list(answers)
     requests, settled, arrived = [], [], []
     pending = nav.add_task("t1", "something", now) + nav.on_graph(graph, now)
-    pending += nav.on_odometry((mover.x, mover.y, 0.6), mover.yaw, now)
+    pose = sim.pose
+    pending += nav.on_odometry((pose.x_m, pose.y_m, 0.6), pose.yaw_rad, now)
     for _ in range(2000):
         for out in pending:
             if isinstance(out, PointGoalOut):
-                mover.set_goal(out.goal.position_m[:2], out.goal.yaw_rad)
+                sim.go_to(out.goal.position_m[:2], out.goal.yaw_rad)
             elif isinstance(out, DecisionRequestOut):
                 requests.append(out)
-                arrived.append((mover.x, mover.y))
+                arrived.append(sim.pose.xy)
         pending = []
         if nav.results:
             break
-        if nav.status(now).state == NavState.DECIDING and not mover.busy:
-            settled.append((mover.x, mover.y, mover.yaw))
+        if nav.status(now).state == NavState.DECIDING and not sim.busy:
+            settled.append((sim.pose.x_m, sim.pose.y_m, sim.pose.yaw_rad))
             if not answers:
                 break
             action, argument = answers.pop(0)
             pending = nav.on_decision(DecisionIn(requests[-1].request_id, action, argument), now)
             continue
         now += S // 2
-        mover.step()
-        pending = nav.on_odometry((mover.x, mover.y, 0.6), mover.yaw, now) + nav.tick(now)
+        sim.step()
+        pose = sim.pose
+        pending = nav.on_odometry((pose.x_m, pose.y_m, 0.6), pose.yaw_rad, now) + nav.tick(now)
     return nav, requests, settled, arrived
 
 
