@@ -53,6 +53,9 @@ class ZedDepthModel:
     within the 1 % / 5 % accuracy ZED2i quotes at those ranges). edge_jump: relative depth jump
     between neighbours that marks an occlusion edge; edge_px: its half width. left_band_px: the
     left border without stereo match. dropout_p: isolated failed matches per pixel.
+    noise_cell_px: the noise is drawn on a grid of this pitch and interpolated, because stereo
+    matching windows (and the ZED's NEURAL depth filtering) make neighbouring errors correlated;
+    1 gives independent per-pixel noise.
     """
 
     min_depth_m: float = 0.3
@@ -62,6 +65,7 @@ class ZedDepthModel:
     edge_px: int = 1
     left_band_px: int = 8
     dropout_p: float = 0.002
+    noise_cell_px: int = 8
 
     def apply(self, depth_m: np.ndarray, rng: np.random.Generator) -> np.ndarray:
         """Noisy float32 depth from a clean z-depth image (inf where nothing is hit)."""
@@ -69,7 +73,7 @@ class ZedDepthModel:
         if z.ndim != 2:
             raise SimError(f"depth image has shape {z.shape}; pass one (H, W) image")
         finite = np.isfinite(z)
-        noise = rng.standard_normal(z.shape, dtype=np.float32)
+        noise = self._noise(z.shape, rng)
         with np.errstate(invalid="ignore"):
             out = np.where(finite, z + np.float32(self.sigma_per_m2) * z * z * noise, np.float32(np.inf))
         out[out < self.min_depth_m] = -np.inf
@@ -79,6 +83,23 @@ class ZedDepthModel:
         holes |= rng.random(z.shape, dtype=np.float32) < self.dropout_p
         np.putmask(out, holes, np.float32(np.nan))
         return out
+
+    def _noise(self, shape: tuple[int, ...], rng: np.random.Generator) -> np.ndarray:
+        """Unit-variance noise, correlated over noise_cell_px (bilinear over a coarse grid)."""
+        cell = max(1, int(self.noise_cell_px))
+        if cell == 1:
+            return rng.standard_normal(shape, dtype=np.float32)
+        coarse = rng.standard_normal((shape[0] // cell + 2, shape[1] // cell + 2), dtype=np.float32)
+        rows = np.arange(shape[0], dtype=np.float32) / cell
+        cols = np.arange(shape[1], dtype=np.float32) / cell
+        r0, c0 = rows.astype(int), cols.astype(int)
+        fr, fc = (rows - r0)[:, None], (cols - c0)[None, :]
+        top = coarse[r0][:, c0] * (1 - fc) + coarse[r0][:, c0 + 1] * fc
+        bottom = coarse[r0 + 1][:, c0] * (1 - fc) + coarse[r0 + 1][:, c0 + 1] * fc
+        smooth = top * (1 - fr) + bottom * fr
+        # Bilinear blending shrinks the variance; rescale to unit standard deviation per pixel.
+        weight = np.sqrt(((1 - fr) ** 2 + fr**2) * ((1 - fc) ** 2 + fc**2))
+        return (smooth / weight).astype(np.float32)
 
     def _edges(self, z: np.ndarray, finite: np.ndarray) -> np.ndarray:
         """Pixels within edge_px of a depth discontinuity between two finite neighbours."""
