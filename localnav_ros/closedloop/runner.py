@@ -15,6 +15,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+from localnav_ros.closedloop.graph import build_nodes
 from localnav_ros.closedloop.simulation import Simulation, SimulationConfig
 from localnav_ros.msgs import make, msg_type
 from localnav_ros.runtime import InProcessRuntime
@@ -71,25 +72,18 @@ class _Leg:
 
 
 def build_graph(runtime: InProcessRuntime, sim: Simulation, config: RunConfig) -> dict[str, Any]:
-    """The nodes of the closed loop, constructed on runtime (imports kept here: nodes are heavy)."""
-    from nodes.navigator import NavigatorNode
-    from nodes.prompt_composer import PromptComposerNode
-    from nodes.scene_graph_builder import SceneGraphBuilderNode
+    """The nodes of the closed loop on runtime: the simulator, then the graph a robot runs."""
     from nodes.simulator import SimulatorNode
-    from nodes.vlm_decider import VlmDeciderNode
 
-    graph: dict[str, Any] = {
-        "simulator": SimulatorNode(runtime, sim),
-        "scene_graph_builder": SceneGraphBuilderNode(runtime),
-        "prompt_composer": PromptComposerNode(runtime),
-        "vlm_decider": VlmDeciderNode(runtime, seed=config.seed, **config.decider),
-        "navigator": NavigatorNode(runtime, mode="handheld" if config.platform == "handheld" else "robot"),
-    }
+    names = ["scene_graph_builder", "prompt_composer", "vlm_decider", "navigator"]
     if config.mode == "lowlevel" and config.platform == "quadruped":
-        from nodes.sru_planner import SruPlannerNode
-
-        graph["sru_planner"] = SruPlannerNode(runtime, platform="quadruped", require_enable=False)
-    return graph
+        names.append("sru_planner")
+    overrides = {
+        "vlm_decider": {"seed": config.seed, **config.decider},
+        "navigator": {"mode": "handheld" if config.platform == "handheld" else "robot"},
+        "sru_planner": {"platform": "quadruped", "require_enable": False},
+    }
+    return {"simulator": SimulatorNode(runtime, sim), **build_nodes(runtime, names, overrides)}
 
 
 class TaskRun:
