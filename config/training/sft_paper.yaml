@@ -18,6 +18,7 @@ warmup_ratio: 0.03                      # ours
 seed: 0
 dtype: bfloat16
 use_cpu: false
+gradient_checkpointing: true    # ours: fits a 4B VLM with images in GPU memory
 save_steps: 100
 logging_steps: 10
 validation_fraction: 0.1

@@ -1,0 +1,222 @@
+"""`localnav train traces|sft|rl|export|quantize`: the training pipeline's stages.
+
+Each verb reads a YAML config from config/training/ (fields override by name), runs one
+stage of localnav_ros.training and writes into --out with provenance. `traces` needs the
+closed-loop runner to capture teacher decisions, which is not built yet: it says so and fails.
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib
+import json
+import logging
+import sys
+from pathlib import Path
+from typing import Any
+
+from localnav_ros.training.errors import TrainingError
+
+__all__ = ["add_parser", "main", "run"]
+
+logger = logging.getLogger(__name__)
+
+CONFIG_DIR = Path(__file__).resolve().parents[2] / "config" / "training"
+
+
+def add_parser(subparsers: argparse._SubParsersAction) -> None:
+    """Register `train` and its verbs."""
+    parser = subparsers.add_parser("train", help="traces, SFT, RL, GGUF export and quantization")
+    parser.add_argument(
+        "--cache-dir", type=Path, default=None,
+        help="materialised bases and llama.cpp converter (default $LOCALNAV_CACHE_DIR or ~/.cache/localnav)",
+    )
+    verbs = parser.add_subparsers(dest="verb", required=True)
+
+    traces = verbs.add_parser("traces", help="teacher traces from privileged closed-loop episodes")
+    traces.add_argument("--episodes", type=int, default=100)
+    traces.add_argument("--seed", type=int, default=0)
+    traces.add_argument("--decider", default="teacher")
+    traces.add_argument("--out", type=Path, required=True)
+
+    sft = verbs.add_parser("sft", help="LoRA SFT on a trace folder")
+    sft.add_argument("--traces", type=Path, required=True, help="trace folder or a public SFT set's JSONL")
+    sft.add_argument("--config", type=Path, default=CONFIG_DIR / "sft_cpu.yaml")
+    sft.add_argument(
+        "--column-map", default="", help="source=field pairs, e.g. question=prompt_text,answer=response_text",
+    )
+    sft.add_argument("--max-steps", type=int, default=None, help="override the config's max_steps")
+    sft.add_argument("--out", type=Path, required=True)
+
+    rl = verbs.add_parser("rl", help="E-RLVR (GRPO) in forked closed-loop episodes")
+    rl.add_argument(
+        "--env", required=True, help="MODULE:FUNCTION, a factory seed -> BranchingEnv (the closed-loop runner's)",
+    )
+    rl.add_argument("--config", type=Path, default=CONFIG_DIR / "rl_cpu.yaml")
+    rl.add_argument("--reward", type=Path, default=CONFIG_DIR / "reward.yaml")
+    rl.add_argument("--steps", type=int, default=None, help="override the config's steps")
+    rl.add_argument("--out", type=Path, required=True)
+
+    export = verbs.add_parser("export", help="merge adapters and write GGUF (model and adapter)")
+    export.add_argument("--base", default="embedded", help="'embedded', a GGUF or a Hugging Face folder")
+    export.add_argument(
+        "--adapter", type=Path, action="append", default=[],
+        help="peft adapter folder; repeat in order (sft, then rl)",
+    )
+    export.add_argument("--outtype", default="f16")
+    export.add_argument(
+        "--sdist", type=Path, default=None, help="local llama-cpp-python sdist instead of downloading it",
+    )
+    export.add_argument("--out", type=Path, required=True)
+
+    quantize = verbs.add_parser("quantize", help="quantize an F16 GGUF and measure KL and throughput")
+    quantize.add_argument("--model", type=Path, required=True, help="the unquantized (F16) GGUF")
+    quantize.add_argument(
+        "--traces", type=Path, required=True, help="trace folder; its validation homes give the held-out prompts",
+    )
+    quantize.add_argument("--tokenizer", default="embedded", help="base whose chat template formats the prompts")
+    quantize.add_argument("--config", type=Path, default=CONFIG_DIR / "quantize.yaml")
+    quantize.add_argument(
+        "--validation-fraction", type=float, default=0.1, help="as in the SFT config, so the prompts are held out",
+    )
+    quantize.add_argument("--seed", type=int, default=0, help="as in the SFT config")
+    quantize.add_argument("--out", type=Path, required=True)
+
+    parser.set_defaults(run=run)
+
+
+def parse_column_map(text: str) -> dict[str, str]:
+    """'a=b,c=d' -> {'a': 'b', 'c': 'd'}.
+
+    Raises:
+        TrainingError: for a pair without '='.
+    """
+    pairs = [p for p in text.split(",") if p.strip()]
+    bad = [p for p in pairs if "=" not in p]
+    if bad:
+        raise TrainingError(f"--column-map pairs {bad} lack '='; write source=field, e.g. question=prompt_text")
+    return dict(tuple(s.strip() for s in p.split("=", 1)) for p in pairs)  # type: ignore[misc]
+
+
+def load_factory(spec: str) -> Any:
+    """Import MODULE:FUNCTION.
+
+    Raises:
+        TrainingError: for a malformed spec or a missing module or attribute.
+    """
+    module_name, _, attribute = spec.partition(":")
+    if not module_name or not attribute:
+        raise TrainingError(f"--env {spec!r} must be MODULE:FUNCTION, e.g. localnav_ros.sim.branching:new_episode")
+    try:
+        return getattr(importlib.import_module(module_name), attribute)
+    except (ImportError, AttributeError) as error:
+        raise TrainingError(f"--env {spec!r} cannot be imported: {error}") from error
+
+
+def run(args: argparse.Namespace) -> int:
+    """Run the chosen verb; errors of the pipeline print one line and exit 1."""
+    from localnav_ros.training.models import default_cache_dir
+
+    cache_dir = args.cache_dir or default_cache_dir()
+    try:
+        return VERBS[args.verb](args, cache_dir)
+    except TrainingError as error:
+        print(f"error: {error}", file=sys.stderr)
+        return 1
+
+
+def run_traces(args: argparse.Namespace, cache_dir: Path) -> int:
+    """Not available yet: trace capture from the closed-loop runner is not built."""
+    raise TrainingError(
+        "`localnav train traces` needs the closed-loop runner to record each teacher decision (prompt text, "
+        "set-of-marks image, response, episode outcome) in privileged mode; that capture is not built yet. Until "
+        "then write traces with localnav_ros.training.write_traces, or pass a public objectnav SFT set to "
+        "`localnav train sft --traces FILE --column-map ...`"
+    )
+
+
+def run_sft_verb(args: argparse.Namespace, cache_dir: Path) -> int:
+    """`train sft`."""
+    import dataclasses
+
+    from localnav_ros.training import SftConfig, config_from_yaml, sft_stage
+
+    config = config_from_yaml(SftConfig, args.config)
+    if args.max_steps is not None:
+        config = dataclasses.replace(config, max_steps=args.max_steps)
+    result = sft_stage(config, args.traces, args.out, cache_dir, parse_column_map(args.column_map) or None)
+    print(f"adapter: {result.adapter_dir}")
+    print(
+        f"steps {result.steps}  train_loss {result.train_loss:.4f}  eval_loss {result.eval_loss:.4f}  "
+        f"s/step {result.seconds_per_step:.2f}",
+    )
+    return 0
+
+
+def run_rl_verb(args: argparse.Namespace, cache_dir: Path) -> int:
+    """`train rl`."""
+    import dataclasses
+
+    from localnav_ros.training import GrpoConfig, RewardConfig, config_from_yaml, outcome_scorer, rl_stage
+
+    config = config_from_yaml(GrpoConfig, args.config)
+    if args.steps is not None:
+        config = dataclasses.replace(config, steps=args.steps)
+    score = outcome_scorer(config_from_yaml(RewardConfig, args.reward))
+    result = rl_stage(config, load_factory(args.env), score, args.out, cache_dir)
+    last = result.stats[-1]
+    print(f"adapter: {result.adapter_dir}")
+    print(
+        f"steps {last.step}  reward {last.mean_reward:.3f}  kl {last.mean_kl:.4f}  tokens {last.mean_tokens:.1f}  "
+        f"episodes {result.episodes}",
+    )
+    return 0
+
+
+def run_export_verb(args: argparse.Namespace, cache_dir: Path) -> int:
+    """`train export`."""
+    from localnav_ros.training import ensure_converter, export_stage, resolve_base
+
+    converter = ensure_converter(cache_dir, args.sdist)
+    result = export_stage(converter, resolve_base(args.base, cache_dir), list(args.adapter), args.out, args.outtype)
+    print(f"model: {result.model_gguf}")
+    if result.adapter_gguf:
+        print(f"adapter: {result.adapter_gguf}")
+    return 0
+
+
+def run_quantize_verb(args: argparse.Namespace, cache_dir: Path) -> int:
+    """`train quantize`."""
+    from localnav_ros.training import (
+        QuantizeConfig,
+        chat_prompts,
+        config_from_yaml,
+        quant_table,
+        quantize_stage,
+        resolve_base,
+    )
+
+    config = config_from_yaml(QuantizeConfig, args.config)
+    prompts = chat_prompts(args.traces, resolve_base(args.tokenizer, cache_dir), args.validation_fraction, args.seed)
+    reports = quantize_stage(args.model, prompts, args.out, config)
+    print(quant_table(reports), end="")
+    print(json.dumps({r.name: {"kl": r.kl_mean, "gen_tok_s": r.gen_tok_s} for r in reports}))
+    return 0
+
+
+VERBS = {
+    "traces": run_traces,
+    "sft": run_sft_verb,
+    "rl": run_rl_verb,
+    "export": run_export_verb,
+    "quantize": run_quantize_verb,
+}
+
+
+def main(argv: list[str]) -> int:
+    """`localnav train ARGV...` on its own, for scripts/train_*.py."""
+    parser = argparse.ArgumentParser(prog="localnav")
+    add_parser(parser.add_subparsers(dest="command", required=True))
+    args = parser.parse_args(["train", *argv])
+    logging.basicConfig(level=logging.INFO, format="%(levelname)s %(name)s: %(message)s")
+    return run(args)

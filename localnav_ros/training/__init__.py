@@ -1,0 +1,135 @@
+"""Training the LocalNav student: traces -> LoRA SFT -> E-RLVR (GRPO with brevity) -> GGUF.
+
+The stages share one dataset format (dataset), one reward (rewards), provenance on every
+checkpoint (checkpoint) and llama.cpp's converters fetched into a cache (converter). Heavy
+dependencies (torch, transformers, peft, trl, datasets, llama_cpp) are imported inside the
+functions that need them, so importing this package stays cheap; they come with the
+`training` extra: pip install 'localnav-ros[training]'.
+"""
+
+from localnav_ros.training.checkpoint import CHECKPOINT_META, CheckpointMeta, git_revision, read_meta, write_meta
+from localnav_ros.training.config import (
+    EMBEDDED_MODEL,
+    GrpoConfig,
+    LoraSettings,
+    QuantizeConfig,
+    SftConfig,
+    config_from_dict,
+    config_from_yaml,
+    config_to_dict,
+)
+from localnav_ros.training.converter import Converter, ensure_converter
+from localnav_ros.training.dataset import (
+    TRACES_FILE,
+    TraceRecord,
+    load_traces,
+    split_by_home,
+    to_chat_examples,
+    write_traces,
+)
+from localnav_ros.training.errors import TrainingError
+from localnav_ros.training.eval import EvalConfig, EvalRow, ablation_table, aggregate, profile_table
+from localnav_ros.training.export import export_lora_gguf, export_model_gguf, merge_adapters
+from localnav_ros.training.grpo import (
+    BranchingEnv,
+    Completion,
+    GrpoResult,
+    GrpoStepStats,
+    build_policy,
+    group_advantages,
+    outcome_scorer,
+    run_grpo,
+)
+from localnav_ros.training.models import default_cache_dir, load_model_and_tokenizer, resolve_base
+from localnav_ros.training.quantize import (
+    QUANT_TYPES,
+    QuantReport,
+    kl_divergence,
+    load_gguf,
+    measure_quantizations,
+    measure_throughput,
+    quant_table,
+    quantize_gguf,
+)
+from localnav_ros.training.rewards import (
+    RewardComponents,
+    RewardConfig,
+    StepOutcome,
+    brevity_reward,
+    done_reward,
+    exploration_reward,
+    navigation_reward,
+    score_outcome,
+)
+from localnav_ros.training.sft import SftResult, build_sft_trainer, lora_config, run_sft
+from localnav_ros.training.stages import ExportResult, chat_prompts, export_stage, quantize_stage, rl_stage, sft_stage
+
+__all__ = [
+    "CHECKPOINT_META",
+    "EMBEDDED_MODEL",
+    "QUANT_TYPES",
+    "TRACES_FILE",
+    "BranchingEnv",
+    "CheckpointMeta",
+    "Completion",
+    "Converter",
+    "EvalConfig",
+    "EvalRow",
+    "ExportResult",
+    "GrpoConfig",
+    "GrpoResult",
+    "GrpoStepStats",
+    "LoraSettings",
+    "QuantReport",
+    "QuantizeConfig",
+    "RewardComponents",
+    "RewardConfig",
+    "SftConfig",
+    "SftResult",
+    "StepOutcome",
+    "TraceRecord",
+    "TrainingError",
+    "ablation_table",
+    "aggregate",
+    "brevity_reward",
+    "build_policy",
+    "build_sft_trainer",
+    "chat_prompts",
+    "config_from_dict",
+    "config_from_yaml",
+    "config_to_dict",
+    "default_cache_dir",
+    "done_reward",
+    "ensure_converter",
+    "export_lora_gguf",
+    "export_model_gguf",
+    "export_stage",
+    "exploration_reward",
+    "git_revision",
+    "group_advantages",
+    "kl_divergence",
+    "load_gguf",
+    "load_model_and_tokenizer",
+    "load_traces",
+    "lora_config",
+    "measure_quantizations",
+    "measure_throughput",
+    "merge_adapters",
+    "navigation_reward",
+    "outcome_scorer",
+    "profile_table",
+    "quant_table",
+    "quantize_gguf",
+    "quantize_stage",
+    "read_meta",
+    "resolve_base",
+    "rl_stage",
+    "run_grpo",
+    "run_sft",
+    "score_outcome",
+    "sft_stage",
+    "split_by_home",
+    "to_chat_examples",
+    "write_meta",
+    "write_traces",
+]

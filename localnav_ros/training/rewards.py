@@ -1,0 +1,150 @@
+"""The E-RLVR reward of the LocalNav paper: done, navigation, exploration and brevity terms.
+
+R = w_done * R_done + w_nav * R_nav + w_exp * R_exp + w_brevity * R_brevity, with
+  R_done    +1 when the action ends the episode in success, -1 in failure, 0 while it runs;
+  R_nav     (d_before - d_after) / d_before clipped to [-1, 1], only when the goal object was
+            already in the scene graph before the action (progress toward a known goal);
+  R_exp     when the goal was not yet in the graph: `found_bonus` if the action brings it in,
+            else new scene-graph nodes / `exp_norm_nodes` clipped to [0, 1];
+  R_brevity 1 for a response of at most `target_tokens`, falling linearly to -1 at
+            `max_tokens` and staying there (the term that teaches the short answers).
+The nav and exp terms are exclusive by design: a known goal is to be approached, an unknown
+one searched for; rewarding new nodes while the goal is in view would pay for wandering.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from localnav_ros.training.errors import TrainingError
+
+__all__ = [
+    "RewardComponents",
+    "RewardConfig",
+    "StepOutcome",
+    "brevity_reward",
+    "done_reward",
+    "exploration_reward",
+    "navigation_reward",
+    "score_outcome",
+]
+
+EPISODE_STATES = ("running", "success", "failure")
+
+
+@dataclass(frozen=True)
+class RewardConfig:
+    """Weights (paper: 2.0 / 1.0 / 1.0 / 0.25) and the normalisers of the terms.
+
+    Attributes:
+        w_done: Weight of R_done (paper 2.0).
+        w_nav: Weight of R_nav (paper 1.0).
+        w_exp: Weight of R_exp (paper 1.0).
+        w_brevity: Weight of R_brevity (paper 0.25).
+        target_tokens: Response length, in tokens, at or below which R_brevity is 1.
+        max_tokens: Response length, in tokens, at or above which R_brevity is -1.
+        exp_norm_nodes: New scene-graph nodes that count as a full exploration reward.
+        found_bonus: R_exp when the goal object enters the graph.
+    """
+
+    w_done: float = 2.0
+    w_nav: float = 1.0
+    w_exp: float = 1.0
+    w_brevity: float = 0.25
+    target_tokens: int = 32
+    max_tokens: int = 256
+    exp_norm_nodes: int = 20
+    found_bonus: float = 1.0
+
+    def __post_init__(self) -> None:
+        if not 0 <= self.target_tokens < self.max_tokens:
+            raise TrainingError(
+                f"brevity needs 0 <= target_tokens < max_tokens, got {self.target_tokens} and {self.max_tokens}"
+            )
+        if self.exp_norm_nodes <= 0:
+            raise TrainingError(f"exp_norm_nodes must be positive, got {self.exp_norm_nodes}")
+
+
+@dataclass(frozen=True)
+class StepOutcome:
+    """What one executed decision did to its (forked) environment.
+
+    Attributes:
+        episode_state: "running", "success" or "failure" after the action.
+        goal_in_graph_before: The goal object was in the scene graph before the action.
+        goal_in_graph_after: It is in the graph after the action.
+        distance_before_m: Path distance to the goal before the action, in metres.
+        distance_after_m: Path distance to the goal after the action, in metres.
+        new_nodes: Scene-graph nodes (objects, rooms, places) the action added.
+        response_tokens: Length of the model's response, in tokens.
+    """
+
+    episode_state: str
+    goal_in_graph_before: bool
+    goal_in_graph_after: bool
+    distance_before_m: float
+    distance_after_m: float
+    new_nodes: int
+    response_tokens: int
+
+    def __post_init__(self) -> None:
+        if self.episode_state not in EPISODE_STATES:
+            raise TrainingError(f"episode_state {self.episode_state!r} not in {EPISODE_STATES}")
+
+
+@dataclass(frozen=True)
+class RewardComponents:
+    """The four terms of one decision and their weighted sum."""
+
+    done: float
+    nav: float
+    exp: float
+    brevity: float
+    total: float
+
+
+def done_reward(episode_state: str) -> float:
+    """R_done: +1 success, -1 failure, 0 while the episode runs."""
+    return {"success": 1.0, "failure": -1.0, "running": 0.0}[episode_state]
+
+
+def navigation_reward(goal_in_graph_before: bool, distance_before_m: float, distance_after_m: float) -> float:
+    """R_nav: normalised progress toward a goal already in the graph, in [-1, 1]; else 0.
+
+    At the goal already (d_before = 0) there is no progress to make, so the term is 0.
+    """
+    if not goal_in_graph_before or distance_before_m <= 0.0:
+        return 0.0
+    progress = (distance_before_m - distance_after_m) / distance_before_m
+    return max(-1.0, min(1.0, progress))
+
+
+def exploration_reward(
+    goal_in_graph_before: bool, goal_in_graph_after: bool, new_nodes: int, config: RewardConfig
+) -> float:
+    """R_exp: the found bonus, or new nodes normalised to [0, 1]; 0 once the goal is known."""
+    if goal_in_graph_before:
+        return 0.0
+    if goal_in_graph_after:
+        return config.found_bonus
+    return max(0.0, min(1.0, new_nodes / config.exp_norm_nodes))
+
+
+def brevity_reward(response_tokens: int, config: RewardConfig) -> float:
+    """R_brevity: 1 up to target_tokens, linear to -1 at max_tokens, -1 beyond."""
+    if response_tokens <= config.target_tokens:
+        return 1.0
+    if response_tokens >= config.max_tokens:
+        return -1.0
+    span = config.max_tokens - config.target_tokens
+    return 1.0 - 2.0 * (response_tokens - config.target_tokens) / span
+
+
+def score_outcome(outcome: StepOutcome, config: RewardConfig) -> RewardComponents:
+    """All four terms of one decision and their weighted total."""
+    done = done_reward(outcome.episode_state)
+    nav = navigation_reward(outcome.goal_in_graph_before, outcome.distance_before_m, outcome.distance_after_m)
+    exp = exploration_reward(outcome.goal_in_graph_before, outcome.goal_in_graph_after, outcome.new_nodes, config)
+    brevity = brevity_reward(outcome.response_tokens, config)
+    total = config.w_done * done + config.w_nav * nav + config.w_exp * exp + config.w_brevity * brevity
+    return RewardComponents(done=done, nav=nav, exp=exp, brevity=brevity, total=total)

@@ -1,0 +1,99 @@
+"""One GRPO step on a tiny llama in a toy branching environment."""
+
+from __future__ import annotations
+
+import json
+from dataclasses import dataclass, field
+
+import pytest
+import torch
+
+from localnav_ros.training import (
+    CHECKPOINT_META,
+    Completion,
+    GrpoConfig,
+    RewardConfig,
+    StepOutcome,
+    TrainingError,
+    build_policy,
+    group_advantages,
+    outcome_scorer,
+    run_grpo,
+)
+
+
+@dataclass
+class LineWorld:
+    """An agent on a line, goal at 5; a completion moves it by its count of 'a' (at most 3)."""
+
+    position: int = 0
+    decisions: int = 0
+    journal: list = field(default_factory=list)
+    name: str = "root"
+
+    def prompt(self) -> str:
+        return f"You are at {self.position}. The goal is at 5."
+
+    def fork(self) -> LineWorld:
+        child = LineWorld(self.position, self.decisions, self.journal, f"{self.name}.{len(self.journal)}")
+        self.journal.append(("fork", self.name, child.name))
+        return child
+
+    def execute(self, completion: Completion) -> StepOutcome:
+        self.journal.append(("execute", self.name, completion.text))
+        before = abs(5 - self.position)
+        self.position += min(completion.text.count("a"), 3)
+        self.decisions += 1
+        state = "success" if self.position == 5 else "failure" if self.decisions >= 6 else "running"
+        return StepOutcome(state, True, True, float(before), float(abs(5 - self.position)), 0, completion.n_tokens)
+
+    def finished(self) -> bool:
+        return self.position == 5 or self.decisions >= 6
+
+
+def test_advantages_are_group_normalised():
+    advantages = group_advantages([1.0, 2.0, 3.0, 6.0])
+    assert sum(advantages) == pytest.approx(0.0, abs=1e-9)
+    assert sum(a * a for a in advantages) / 4 == pytest.approx(1.0, rel=1e-3)
+    assert group_advantages([0.5] * 4) == [0.0] * 4
+
+
+def test_one_grpo_step_forks_each_completion_and_continues_from_the_best(tiny_model, tiny_tokenizer, tmp_path):
+    config = GrpoConfig(steps=2, max_new_tokens=6, learning_rate=1e-2, seed=3)
+    policy = build_policy(tiny_model, config)
+    initial = {n: p.detach().clone() for n, p in policy.named_parameters() if p.requires_grad}
+    journal: list = []
+    scored: list = []
+    paper_score = outcome_scorer(RewardConfig())
+
+    def score(branch, completion):
+        components = paper_score(branch, completion)
+        scored.append((branch.name, components.total))
+        return components
+
+    result = run_grpo(config, policy, tiny_tokenizer, lambda seed: LineWorld(journal=journal), score, tmp_path / "rl")
+
+    forks = [entry for entry in journal if entry[0] == "fork"]
+    executed = [entry[1] for entry in journal if entry[0] == "execute"]
+    assert len(forks) == 8 and len(executed) == 8
+    assert len(set(executed)) == 8  # every completion ran in its own branch
+    assert "root" not in executed  # never in the state it was forked from
+    best_first = max(scored[:4], key=lambda s: s[1])[0]
+    assert {parent for _, parent, _ in forks[4:]} == {best_first}  # step 2 forks the best branch of step 1
+    assert all(s.mean_kl >= 0 for s in result.stats)
+    assert result.stats[0].mean_kl == pytest.approx(0.0, abs=1e-6)  # LoRA B starts at 0: policy == reference
+    changed = sum(float((p.detach() - initial[n]).abs().sum()) for n, p in policy.named_parameters() if p.requires_grad)
+    assert changed > 0
+    meta = json.loads((result.adapter_dir / CHECKPOINT_META).read_text())
+    assert (meta["stage"], meta["step"], meta["seed"]) == ("rl", 2, 3)
+    assert meta["config"]["kl_beta"] == 0.04 and len(meta["extra"]["stats"]) == 2
+
+
+def test_a_policy_without_trainable_parameters_is_refused(tiny_model, tiny_tokenizer, tmp_path):
+    for parameter in tiny_model.parameters():
+        parameter.requires_grad_(False)
+    with pytest.raises(TrainingError, match="no trainable parameters"):
+        run_grpo(
+            GrpoConfig(steps=1), tiny_model, tiny_tokenizer, lambda seed: LineWorld(),
+            outcome_scorer(RewardConfig()), tmp_path,
+        )

@@ -1,0 +1,92 @@
+"""The E-RLVR reward against worked examples, each term at its boundaries."""
+
+from pathlib import Path
+
+import pytest
+
+from localnav_ros.training import (
+    RewardConfig,
+    StepOutcome,
+    TrainingError,
+    brevity_reward,
+    config_from_yaml,
+    done_reward,
+    exploration_reward,
+    navigation_reward,
+    score_outcome,
+)
+
+CONFIG = RewardConfig(target_tokens=32, max_tokens=256, exp_norm_nodes=20, found_bonus=1.0)
+REWARD_YAML = Path(__file__).resolve().parents[2] / "config" / "training" / "reward.yaml"
+
+
+@pytest.mark.parametrize(("state", "expected"), [("success", 1.0), ("failure", -1.0), ("running", 0.0)])
+def test_done_term_is_plus_one_minus_one_or_zero(state, expected):
+    assert done_reward(state) == expected
+
+
+@pytest.mark.parametrize(
+    ("before_m", "after_m", "expected"),
+    [
+        (4.0, 2.0, 0.5),     # half-way there
+        (4.0, 0.0, 1.0),     # reached the goal
+        (4.0, 4.0, 0.0),     # no progress
+        (4.0, 6.0, -0.5),    # walked away
+        (4.0, 12.0, -1.0),   # clipped at -1
+        (0.0, 3.0, 0.0),     # already at the goal: nothing to normalise by
+    ],
+)
+def test_navigation_term_is_clipped_normalised_progress(before_m, after_m, expected):
+    assert navigation_reward(True, before_m, after_m) == pytest.approx(expected)
+
+
+def test_navigation_term_is_zero_while_the_goal_is_unknown():
+    assert navigation_reward(False, 4.0, 0.0) == 0.0
+
+
+@pytest.mark.parametrize(("new_nodes", "expected"), [(0, 0.0), (5, 0.25), (20, 1.0), (60, 1.0)])
+def test_exploration_term_normalises_new_nodes_and_saturates(new_nodes, expected):
+    assert exploration_reward(False, False, new_nodes, CONFIG) == pytest.approx(expected)
+
+
+def test_finding_the_goal_pays_the_bonus_whatever_the_node_count():
+    assert exploration_reward(False, True, 0, RewardConfig(found_bonus=0.7)) == pytest.approx(0.7)
+
+
+def test_exploration_term_is_zero_once_the_goal_is_known():
+    assert exploration_reward(True, True, 50, CONFIG) == 0.0
+
+
+@pytest.mark.parametrize(
+    ("tokens", "expected"),
+    [(0, 1.0), (32, 1.0), (33, 1.0 - 2.0 / 224), (144, 0.0), (255, -1.0 + 2.0 / 224), (256, -1.0), (1000, -1.0)],
+)
+def test_brevity_term_is_one_to_target_then_linear_to_minus_one_at_max(tokens, expected):
+    assert brevity_reward(tokens, CONFIG) == pytest.approx(expected)
+
+
+def test_total_weighs_the_terms_two_one_one_quarter():
+    success = StepOutcome("success", True, True, 2.0, 0.0, 3, 32)
+    components = score_outcome(success, CONFIG)
+    assert (components.done, components.nav, components.exp, components.brevity) == (1.0, 1.0, 0.0, 1.0)
+    assert components.total == pytest.approx(2.0 * 1 + 1.0 * 1 + 1.0 * 0 + 0.25 * 1)
+    wandering = StepOutcome("running", False, False, 5.0, 5.0, 10, 256)
+    components = score_outcome(wandering, CONFIG)
+    assert components.total == pytest.approx(1.0 * 0.5 + 0.25 * -1.0)
+    failed = StepOutcome("failure", True, True, 2.0, 3.0, 0, 144)
+    assert score_outcome(failed, CONFIG).total == pytest.approx(2.0 * -1 + 1.0 * -0.5 + 0.25 * 0.0)
+
+
+def test_shipped_reward_config_holds_the_paper_weights():
+    config = config_from_yaml(RewardConfig, REWARD_YAML)
+    assert (config.w_done, config.w_nav, config.w_exp, config.w_brevity) == (2.0, 1.0, 1.0, 0.25)
+
+
+def test_brevity_needs_target_below_max():
+    with pytest.raises(TrainingError, match="target_tokens < max_tokens, got 64 and 64"):
+        RewardConfig(target_tokens=64, max_tokens=64)
+
+
+def test_unknown_episode_state_is_rejected():
+    with pytest.raises(TrainingError, match="'crashed' not in"):
+        StepOutcome("crashed", False, False, 1.0, 1.0, 0, 1)
