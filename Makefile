@@ -21,8 +21,9 @@ $(STAMP): pyproject.toml
 	$(PY) -m pip install -q -e ".[training,segmentation,test]"
 	touch $(STAMP)
 
+# The main job: the paper's four-target handheld run in the simulator, on the embedded model.
 demo: setup
-	$(VENV)/bin/localnav bag info ../shared/realdata/evo_nav2_tf/test/data/nav2_turtlebot.mcap
+	$(VENV)/bin/localnav run handheld_four_targets --max-queries 12 --out out/demo
 
 test: setup
 	$(PY) -m pytest -q

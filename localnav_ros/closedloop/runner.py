@@ -46,6 +46,7 @@ class RunConfig:
         platform: handheld or quadruped.
         mode: privileged (teleport, decisions scored apart from locomotion) or lowlevel.
         decider: parameter overrides of the vlm_decider node (backend, llama_cpp.model_path, ...).
+        navigator: parameter overrides of the navigator node (max_queries, ...).
         parameter_files: ROS parameter YAML files for every node (config/sim.yaml by default).
         max_leg_s: sim seconds one goal may take before it counts as failed.
         seed: seeds the depth noise, VIO and the decider's sampling.
@@ -54,6 +55,7 @@ class RunConfig:
     platform: str = "handheld"
     mode: str = "privileged"
     decider: dict[str, Any] = field(default_factory=lambda: {"backend": "llama_cpp"})
+    navigator: dict[str, Any] = field(default_factory=dict)
     parameter_files: tuple[Path, ...] = (CONFIG_DIR / "sim.yaml",)
     max_leg_s: float = 400.0
     seed: int = 0
@@ -80,7 +82,7 @@ def build_graph(runtime: InProcessRuntime, sim: Simulation, config: RunConfig) -
         names.append("sru_planner")
     overrides = {
         "vlm_decider": {"seed": config.seed, **config.decider},
-        "navigator": {"mode": "handheld" if config.platform == "handheld" else "robot"},
+        "navigator": {"mode": "handheld" if config.platform == "handheld" else "robot", **config.navigator},
         "sru_planner": {"platform": "quadruped", "require_enable": False},
     }
     return {"simulator": SimulatorNode(runtime, sim), **build_nodes(runtime, names, overrides)}

@@ -35,6 +35,7 @@ def add_run_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--model", default="", help="GGUF for llama_cpp (default: the embedded SmolLM2-135M-Instruct)")
     parser.add_argument("--lora", default="", help="LoRA adapter GGUF on top of the model")
     parser.add_argument("--max-leg-s", type=float, default=400.0, help="sim seconds one goal may take")
+    parser.add_argument("--max-queries", type=int, default=25, help="VLM queries one goal may take (navigator)")
     parser.add_argument("--out", type=Path, default=Path("out/run"), help="folder for summary.json and outputs.mcap")
     parser.add_argument("--rerun", type=Path, help="also write a rerun recording (.rrd) of the run")
 
@@ -51,7 +52,7 @@ def decider_overrides(args: argparse.Namespace) -> dict:
 def run_tasks(tasks: list, args: argparse.Namespace, platform: str) -> dict:
     """Run every (home, task) pair, recording outputs; returns the summary.json content."""
     config = RunConfig(platform=platform, mode=args.mode, decider=decider_overrides(args),
-                       max_leg_s=args.max_leg_s, seed=args.seed)
+                       navigator={"max_queries": args.max_queries}, max_leg_s=args.max_leg_s, seed=args.seed)
     args.out.mkdir(parents=True, exist_ok=True)
     bag_path = args.out / "outputs.mcap"
     if bag_path.exists():
