@@ -1,0 +1,185 @@
+"""The safety layer between the planner network and the robot, outside any learned part.
+
+Checks in order, first failure wins: the enable (deadman) input, stale depth, odometry and
+goal, then an obstacle closer than the stop distance in the swept corridor of the commanded
+motion; what passes is clipped to the platform's velocity limits and rate-limited by its
+acceleration limits. Stops are immediate (never rate-limited): a stale sensor must stop the
+robot now. An obstacle stops translation only, so the planner can still turn away. Time is
+passed in (nanoseconds on the caller's clock); nothing here reads a clock.
+"""
+
+from __future__ import annotations
+
+import enum
+import math
+from dataclasses import dataclass, replace
+
+import numpy as np
+
+from localnav_ros.navigation.sru_errors import NavigationError
+
+
+class SafetyReason(enum.Enum):
+    """Why the safety layer let a command through or changed it."""
+
+    OK = "ok"
+    DISABLED = "disabled"
+    STALE_DEPTH = "stale_depth"
+    STALE_ODOM = "stale_odom"
+    STALE_GOAL = "stale_goal"
+    OBSTACLE = "obstacle"
+    UNSEEN_DIRECTION = "unseen_direction"
+
+
+@dataclass(frozen=True)
+class PlatformLimits:
+    """Velocity (m/s, rad/s) and acceleration (m/s^2, rad/s^2) limits of one platform."""
+
+    max_forward_mps: float
+    max_backward_mps: float
+    max_lateral_mps: float
+    max_yaw_rps: float
+    max_linear_accel_mps2: float
+    max_yaw_accel_rps2: float
+
+
+# Unitree A2-W in sport mode: the policy's own output range (1.5, 1.0, 1.0), slower backwards
+# because the depth camera cannot see behind.
+QUADRUPED_LIMITS = PlatformLimits(1.5, 0.3, 1.0, 1.0, 2.0, 3.0)
+# A person carrying the sensor follows the command: walking pace, little sidestepping.
+HANDHELD_LIMITS = PlatformLimits(1.0, 0.0, 0.3, 0.8, 1.0, 2.0)
+PLATFORM_LIMITS = {"quadruped": QUADRUPED_LIMITS, "handheld": HANDHELD_LIMITS}
+
+
+@dataclass(frozen=True)
+class SafetyConfig:
+    """Tunables of the safety layer; built from ROS parameters in the node.
+
+    enable_timeout_s None means the enable input latches (a switch); a number makes it a
+    deadman that must be refreshed within that time. goal_timeout_s is generous because a
+    goal is published once per navigator decision; the navigator re-sends it to keep it alive.
+    """
+
+    limits: PlatformLimits = QUADRUPED_LIMITS
+    stop_distance_m: float = 0.4
+    robot_half_width_m: float = 0.2
+    camera_forward_offset_m: float = 0.0
+    horizontal_fov_rad: float = math.radians(100.0)
+    depth_timeout_s: float = 0.5
+    odom_timeout_s: float = 0.5
+    goal_timeout_s: float = 60.0
+    require_enable: bool = True
+    enable_timeout_s: float | None = None
+    nominal_period_s: float = 0.2
+    max_rate_limit_dt_s: float = 0.5
+
+
+@dataclass(frozen=True)
+class SafetyInputs:
+    """What the layer judges at one tick; stamps in nanoseconds on the caller's clock (None: never)."""
+
+    now_ns: int
+    depth_stamp_ns: int | None
+    odom_stamp_ns: int | None
+    goal_stamp_ns: int | None
+    enabled: bool
+    enable_stamp_ns: int | None
+    depth_m: np.ndarray | None
+
+
+@dataclass(frozen=True)
+class SafetyState:
+    """The last command let through and when, for the acceleration limits."""
+
+    last_command: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    last_stamp_ns: int | None = None
+
+
+@dataclass(frozen=True)
+class SafetyResult:
+    """A command (vx m/s, vy m/s, wz rad/s) fit to send, why, and the state for the next tick."""
+
+    command: tuple[float, float, float]
+    reason: SafetyReason
+    state: SafetyState
+
+
+def _stale(now_ns: int, stamp_ns: int | None, timeout_s: float) -> bool:
+    return stamp_ns is None or now_ns - stamp_ns > timeout_s * 1e9
+
+
+def corridor_clearance_m(config: SafetyConfig, depth_m: np.ndarray, direction_rad: float) -> float:
+    """Distance along direction_rad (body frame, left positive) to the nearest depth point in the
+    robot-wide corridor, or +inf when nothing is there; -inf depth (too close) counts as 1 mm."""
+    depth = np.asarray(depth_m, dtype=np.float32)
+    if depth.ndim != 2:
+        raise NavigationError(f"depth for the safety check has shape {depth.shape}; pass (H, W) metres")
+    z = np.where(np.isneginf(depth), 1e-3, depth)
+    width = depth.shape[1]
+    focal_px = (width / 2.0) / math.tan(config.horizontal_fov_rad / 2.0)
+    left_per_m = ((width - 1) / 2.0 - np.arange(width)) / focal_px  # y_left / z for each column
+    forward = z + config.camera_forward_offset_m
+    left = z * left_per_m[None, :]
+    along = forward * math.cos(direction_rad) + left * math.sin(direction_rad)
+    across = np.abs(-forward * math.sin(direction_rad) + left * math.cos(direction_rad))
+    hit = np.isfinite(z) & (along > 0.0) & (across < config.robot_half_width_m)
+    return float(along[hit].min()) if hit.any() else math.inf
+
+
+def _obstacle_reason(config: SafetyConfig, depth_m: np.ndarray | None, command: np.ndarray) -> SafetyReason:
+    speed = math.hypot(command[0], command[1])
+    if speed < 1e-3:
+        return SafetyReason.OK
+    direction = math.atan2(command[1], command[0])
+    if abs(direction) > config.horizontal_fov_rad / 2.0:
+        return SafetyReason.UNSEEN_DIRECTION
+    if depth_m is not None and corridor_clearance_m(config, depth_m, direction) < config.stop_distance_m:
+        return SafetyReason.OBSTACLE
+    return SafetyReason.OK
+
+
+def input_reason(config: SafetyConfig, inputs: SafetyInputs) -> SafetyReason:
+    """Whether the inputs allow motion at all: the enable input first, then staleness."""
+    now = inputs.now_ns
+    enabled = inputs.enabled or not config.require_enable
+    if config.require_enable and config.enable_timeout_s is not None:
+        enabled = enabled and not _stale(now, inputs.enable_stamp_ns, config.enable_timeout_s)
+    for reason, bad in (
+        (SafetyReason.DISABLED, not enabled),
+        (SafetyReason.STALE_DEPTH, _stale(now, inputs.depth_stamp_ns, config.depth_timeout_s)),
+        (SafetyReason.STALE_ODOM, _stale(now, inputs.odom_stamp_ns, config.odom_timeout_s)),
+        (SafetyReason.STALE_GOAL, _stale(now, inputs.goal_stamp_ns, config.goal_timeout_s)),
+    ):
+        if bad:
+            return reason
+    return SafetyReason.OK
+
+
+def apply_safety(config: SafetyConfig, inputs: SafetyInputs, command: np.ndarray | tuple[float, float, float],
+                 state: SafetyState) -> SafetyResult:
+    """Command fit to send for a proposed (vx, vy, wz); pure, deterministic."""
+    proposed = np.asarray(command, dtype=float)
+    if proposed.shape != (3,) or not np.all(np.isfinite(proposed)):
+        raise NavigationError(f"proposed command {proposed!r} must be 3 finite values (vx, vy, wz)")
+    now = inputs.now_ns
+    reason = input_reason(config, inputs)
+    if reason is not SafetyReason.OK:
+        return SafetyResult((0.0, 0.0, 0.0), reason, SafetyState((0.0, 0.0, 0.0), now))
+    lim = config.limits
+    target = np.array([np.clip(proposed[0], -lim.max_backward_mps, lim.max_forward_mps),
+                       np.clip(proposed[1], -lim.max_lateral_mps, lim.max_lateral_mps),
+                       np.clip(proposed[2], -lim.max_yaw_rps, lim.max_yaw_rps)])
+    reason = _obstacle_reason(config, inputs.depth_m, target)
+    if reason is not SafetyReason.OK:
+        target[:2] = 0.0
+    previous = np.asarray(state.last_command, dtype=float)
+    if state.last_stamp_ns is None:
+        dt_s = config.nominal_period_s
+    else:
+        dt_s = min(max(now - state.last_stamp_ns, 0) / 1e9, config.max_rate_limit_dt_s)
+    step = np.array([lim.max_linear_accel_mps2, lim.max_linear_accel_mps2, lim.max_yaw_accel_rps2]) * dt_s
+    out = previous + np.clip(target - previous, -step, step)
+    if reason is not SafetyReason.OK:
+        out[:2] = 0.0
+    result = (float(out[0]), float(out[1]), float(out[2]))
+    return SafetyResult(result, reason, replace(state, last_command=result, last_stamp_ns=now))

@@ -1,0 +1,155 @@
+"""The planner's per-tick logic, ROS-free: latest inputs in, a safe command and a status out.
+
+The sru_planner node feeds it messages converted to numpy; the simulator's closed-loop runs
+feed it rendered depth and the agent's pose. Both therefore run the same preprocessing, state
+vector, policy, goal check and safety layer. The policy is stepped only when every input is
+fresh, so its recurrent memory never integrates a stale view; its state is reset on a new goal.
+"""
+
+from __future__ import annotations
+
+import enum
+from dataclasses import dataclass, field
+from typing import Protocol
+
+import numpy as np
+
+from localnav_ros.navigation.safety import (
+    SafetyConfig,
+    SafetyInputs,
+    SafetyReason,
+    SafetyState,
+    apply_safety,
+    input_reason,
+)
+from localnav_ros.navigation.sru_errors import NavigationError
+from localnav_ros.navigation.sru_state import goal_in_body, planner_state
+
+
+class PlannerState(enum.IntEnum):
+    """Planner progress; values match localnav_msgs/msg/PlannerStatus constants."""
+
+    IDLE = 0
+    MOVING = 1
+    REACHED = 2
+    BLOCKED = 3
+    STALE = 4
+
+
+_STATE_OF_REASON = {
+    SafetyReason.OK: PlannerState.MOVING,
+    SafetyReason.DISABLED: PlannerState.BLOCKED,
+    SafetyReason.OBSTACLE: PlannerState.BLOCKED,
+    SafetyReason.UNSEEN_DIRECTION: PlannerState.BLOCKED,
+    SafetyReason.STALE_DEPTH: PlannerState.STALE,
+    SafetyReason.STALE_ODOM: PlannerState.STALE,
+    SafetyReason.STALE_GOAL: PlannerState.STALE,
+}
+
+
+class CommandSource(Protocol):
+    """Anything that maps (depth_m, state) to a command and can forget its memory (SruPlanner)."""
+
+    def step(self, depth_m: np.ndarray, state: np.ndarray) -> np.ndarray: ...
+
+    def reset(self) -> None: ...
+
+
+@dataclass(frozen=True)
+class ControllerConfig:
+    """Goal tolerance (published 0.75 m, planar) and the safety layer's configuration."""
+
+    goal_tolerance_m: float = 0.75
+    safety: SafetyConfig = field(default_factory=SafetyConfig)
+
+
+@dataclass(frozen=True)
+class PlannerOutput:
+    """One tick's result: command (vx m/s, vy m/s, wz rad/s), status, distance, safety verdict."""
+
+    command: tuple[float, float, float]
+    state: PlannerState
+    distance_to_goal_m: float
+    reason: SafetyReason
+    goal_id: str
+
+
+class PlannerController:
+    """Holds the latest depth, odometry, goal and enable input with their stamps (ns)."""
+
+    def __init__(self, config: ControllerConfig, source: CommandSource) -> None:
+        self.config = config
+        self.source = source
+        self._depth: tuple[np.ndarray, int] | None = None
+        self._odom: tuple[np.ndarray, np.ndarray, np.ndarray, int] | None = None
+        self._goal: tuple[np.ndarray, str, int] | None = None
+        self._enable: tuple[bool, int] | None = None
+        self._safety = SafetyState()
+        self._reached = False
+
+    def set_goal(self, goal_odom_m: np.ndarray, goal_id: str, stamp_ns: int) -> None:
+        """A goal in the odom frame: a new position resets the policy memory; the same position
+        (within 1 cm, whatever its id) only refreshes the goal's stamp, so a navigator can re-send
+        its goal to keep it alive."""
+        goal = np.asarray(goal_odom_m, dtype=float)[:3]
+        if goal.shape != (3,) or not np.all(np.isfinite(goal)):
+            raise NavigationError(f"goal {goal_odom_m!r} must be 3 finite coordinates in the odom frame")
+        same = self._goal is not None and bool(np.allclose(self._goal[0], goal, atol=0.01))
+        if not same:
+            self.source.reset()
+            self._reached = False
+        self._goal = (goal, goal_id, stamp_ns)
+
+    def on_depth(self, depth_m: np.ndarray, stamp_ns: int) -> None:
+        """Latest depth image (H, W) in metres."""
+        self._depth = (np.asarray(depth_m, dtype=np.float32), stamp_ns)
+
+    def on_odom(self, T_odom_body: np.ndarray, lin_vel_body_mps: np.ndarray, ang_vel_body_rps: np.ndarray,
+                stamp_ns: int) -> None:
+        """Latest body pose in the odom frame and body-frame twist."""
+        self._odom = (np.asarray(T_odom_body, float), np.asarray(lin_vel_body_mps, float),
+                      np.asarray(ang_vel_body_rps, float), stamp_ns)
+
+    def on_enable(self, enabled: bool, stamp_ns: int) -> None:
+        """Latest enable / deadman input."""
+        self._enable = (bool(enabled), stamp_ns)
+
+    def distance_to_goal_m(self) -> float:
+        """Planar distance from the latest odometry to the goal, or NaN without both."""
+        if self._goal is None or self._odom is None:
+            return float("nan")
+        return float(np.linalg.norm(goal_in_body(self._odom[0], self._goal[0])))
+
+    def tick(self, now_ns: int) -> PlannerOutput:
+        """Decide the command at now_ns."""
+        goal_id = self._goal[1] if self._goal is not None else ""
+        distance_m = self.distance_to_goal_m()
+        if self._goal is None:
+            return self._stop(now_ns, PlannerState.IDLE, distance_m, SafetyReason.OK, goal_id)
+        if self._reached or distance_m <= self.config.goal_tolerance_m:
+            self._reached = True
+            return self._stop(now_ns, PlannerState.REACHED, distance_m, SafetyReason.OK, goal_id)
+        inputs = SafetyInputs(
+            now_ns=now_ns,
+            depth_stamp_ns=self._depth[1] if self._depth else None,
+            odom_stamp_ns=self._odom[3] if self._odom else None,
+            goal_stamp_ns=self._goal[2],
+            enabled=self._enable[0] if self._enable else False,
+            enable_stamp_ns=self._enable[1] if self._enable else None,
+            depth_m=self._depth[0] if self._depth else None,
+        )
+        # Judge the inputs first, so the network only ever runs (and remembers) fresh inputs.
+        gate = input_reason(self.config.safety, inputs)
+        if gate is not SafetyReason.OK:
+            return self._stop(now_ns, _STATE_OF_REASON[gate], distance_m, gate, goal_id)
+        T_odom_body, lin_vel, ang_vel, _ = self._odom
+        state = planner_state(T_odom_body, lin_vel, ang_vel, np.asarray(self._safety.last_command), self._goal[0])
+        proposal = self.source.step(self._depth[0], state)
+        result = apply_safety(self.config.safety, inputs, proposal, self._safety)
+        self._safety = result.state
+        return PlannerOutput(result.command, _STATE_OF_REASON[result.reason], distance_m, result.reason, goal_id)
+
+    def _stop(self, now_ns: int, state: PlannerState, distance_m: float, reason: SafetyReason,
+              goal_id: str) -> PlannerOutput:
+        self._safety = SafetyState((0.0, 0.0, 0.0), now_ns)
+        return PlannerOutput((0.0, 0.0, 0.0), state, distance_m, reason, goal_id)

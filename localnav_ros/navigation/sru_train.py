@@ -1,0 +1,187 @@
+"""Training the SRU policy in the simulator: VAE on rendered depth, then DAgger imitation.
+
+The recipe, top to bottom (scripts/train_sru.py runs it):
+  1. expert rollouts in the training homes (round 0: the expert acts; DAgger's beta = 1);
+  2. the VAE on every depth frame gathered so far; its encoder is copied into the policy and
+     frozen, so latents of stored frames are computed once per round instead of every epoch;
+  3. behaviour cloning of the expert labels over whole episodes (the SRU's memory is trained
+     through time from the goal's first step);
+  4. rounds 1..K: roll out the current policy with the expert acting with probability beta_k,
+     label every visited state with the expert, aggregate, and continue training.
+Every random draw comes from TrainConfig.seed, so one command reproduces the shipped weights
+(bit-for-bit with the same torch build and thread count).
+"""
+
+from __future__ import annotations
+
+import logging
+import time
+from dataclasses import asdict, dataclass, field
+
+import numpy as np
+import torch
+
+from localnav_ros.navigation.expert import ExpertConfig
+from localnav_ros.navigation.sru_dagger import ImitationSource, Trajectory
+from localnav_ros.navigation.sru_model import SruPlanner
+from localnav_ros.navigation.sru_policy import SruPolicy, SruPolicyConfig
+from localnav_ros.navigation.sru_rollout import RolloutConfig, SimWorld, run_episode, sample_episodes
+from localnav_ros.navigation.vae import DepthVae, vae_loss
+
+logger = logging.getLogger(__name__)
+
+# State entries that echo the robot's own motion: body velocities (0:6) and last command (9:12).
+_PROPRIO_MASK = torch.zeros(16)
+_PROPRIO_MASK[0:6] = 1.0
+_PROPRIO_MASK[9:12] = 1.0
+
+
+@dataclass(frozen=True)
+class TrainConfig:
+    """Everything a training run depends on; stored inside the checkpoint."""
+
+    seed: int = 0
+    train_home_seeds: tuple[int, ...] = tuple(range(1000, 1020))
+    episodes_per_home: int = 5
+    dagger_betas: tuple[float, ...] = (1.0, 0.5, 0.2, 0.0)
+    max_steps: int = 100
+    vae_epochs: int = 12
+    vae_batch: int = 128
+    vae_lr: float = 1e-3
+    vae_kl_weight: float = 1e-3
+    bc_epochs: tuple[int, ...] = (30, 6, 6, 6)
+    bc_batch: int = 32
+    bc_lr: float = 1e-3
+    # Noise on the velocity and last-command entries of the state while cloning: expert commands
+    # change slowly, so without it the policy learns to repeat its last command (the copycat
+    # problem of behaviour cloning) instead of reading depth and goal.
+    state_noise_std: float = 0.3
+    # One thread: on a shared 2-core machine a second thread mostly waits and slows everything.
+    torch_threads: int = 1
+    policy: SruPolicyConfig = field(default_factory=lambda: SruPolicyConfig(encoder_width=16))
+    expert: ExpertConfig = field(default_factory=ExpertConfig)
+
+    def to_dict(self) -> dict:
+        """Plain dict (for the checkpoint and logs)."""
+        d = asdict(self)
+        d["policy"] = self.policy.to_dict()
+        d["train_home_seeds"] = list(self.train_home_seeds)
+        d["dagger_betas"] = list(self.dagger_betas)
+        d["bc_epochs"] = list(self.bc_epochs)
+        return d
+
+
+@dataclass(frozen=True)
+class TrainResult:
+    """The trained policy, the gradient steps taken, and per-round rollout success rates."""
+
+    policy: SruPolicy
+    steps: int
+    round_success: tuple[float, ...]
+    frames: int
+
+
+def collect(worlds: list[SimWorld], config: TrainConfig, rollout: RolloutConfig, policy: SruPolicy | None,
+            beta: float, round_index: int) -> tuple[list[Trajectory], float]:
+    """One round of labelled rollouts over all training homes; returns trajectories and success rate."""
+    planner = SruPlanner(policy, warmup_steps=0) if policy is not None else None
+    trajectories, successes = [], []
+    for w, world in enumerate(worlds):
+        episode_seed = config.seed * 1_000_003 + round_index * 10_007 + w
+        for e, episode in enumerate(sample_episodes(world, config.episodes_per_home, episode_seed)):
+            source = ImitationSource(config.expert, (*world.planning_grids, world.navgrid), episode.goal_xy, planner, beta,
+                                     seed=episode_seed * 101 + e)
+            result = run_episode(world, episode, source, rollout, pose_listener=source.observe_pose)
+            trajectory = source.trajectory()
+            if len(trajectory.states):
+                trajectories.append(trajectory)
+            successes.append(result.success)
+    return trajectories, float(np.mean(successes))
+
+
+def train_vae(frames: np.ndarray, config: TrainConfig, generator: torch.Generator) -> DepthVae:
+    """VAE fit to normalised depth frames (N, 40, 64)."""
+    vae = DepthVae(width=config.policy.encoder_width)
+    optimiser = torch.optim.Adam(vae.parameters(), lr=config.vae_lr)
+    data = torch.from_numpy(frames)[:, None]
+    for epoch in range(config.vae_epochs):
+        order = torch.randperm(len(data), generator=generator)
+        total = 0.0
+        for start in range(0, len(data), config.vae_batch):
+            batch = data[order[start:start + config.vae_batch]]
+            recon, mean, log_var = vae(batch, generator=generator)
+            loss = vae_loss(batch, recon, mean, log_var, config.vae_kl_weight)
+            optimiser.zero_grad()
+            loss.backward()
+            optimiser.step()
+            total += loss.item() * len(batch)
+        logger.info("vae epoch %d: loss %.5f", epoch, total / len(data))
+    return vae.eval()
+
+
+def _latents(policy: SruPolicy, trajectory: Trajectory) -> torch.Tensor:
+    with torch.no_grad():
+        return policy.encode(torch.from_numpy(trajectory.depth)[:, None])
+
+
+def train_bc(policy: SruPolicy, data: list[tuple[torch.Tensor, Trajectory]], epochs: int, config: TrainConfig,
+             optimiser: torch.optim.Optimizer, generator: torch.Generator) -> int:
+    """Behaviour cloning over whole episodes (padded, masked); returns gradient steps taken."""
+    scale = policy.command_scale
+    steps = 0
+    policy.train()
+    for epoch in range(epochs):
+        order = torch.randperm(len(data), generator=generator).tolist()
+        total, count = 0.0, 0
+        for start in range(0, len(order), config.bc_batch):
+            batch = [data[i] for i in order[start:start + config.bc_batch]]
+            length = max(len(t.states) for _, t in batch)
+            latents = torch.zeros(len(batch), length, *batch[0][0].shape[1:])
+            states = torch.zeros(len(batch), length, 16)
+            labels = torch.zeros(len(batch), length, 3)
+            mask = torch.zeros(len(batch), length, 1)
+            for b, (latent, t) in enumerate(batch):
+                n = len(t.states)
+                latents[b, :n], mask[b, :n] = latent, 1.0
+                states[b, :n], labels[b, :n] = torch.from_numpy(t.states), torch.from_numpy(t.labels)
+            noise = torch.randn(states.shape, generator=generator) * config.state_noise_std * _PROPRIO_MASK
+            commands, _ = policy.rollout(latents, states + noise, policy.initial_state(len(batch)))
+            loss = (((commands - labels) / scale) ** 2 * mask).sum() / (mask.sum() * 3)
+            optimiser.zero_grad()
+            loss.backward()
+            torch.nn.utils.clip_grad_norm_(policy.parameters(), 1.0)
+            optimiser.step()
+            steps += 1
+            total, count = total + loss.item() * float(mask.sum()), count + float(mask.sum())
+        logger.info("bc epoch %d: loss %.5f over %d steps of %d episodes", epoch, total / count, int(count), len(data))
+    policy.eval()
+    return steps
+
+
+def train(config: TrainConfig, rollout: RolloutConfig | None = None) -> TrainResult:
+    """The whole recipe of the module docstring."""
+    rollout = rollout or RolloutConfig(max_steps=config.max_steps)
+    torch.manual_seed(config.seed)
+    torch.set_num_threads(config.torch_threads)
+    generator = torch.Generator().manual_seed(config.seed)
+    t0 = time.monotonic()
+    worlds = [SimWorld(seed) for seed in config.train_home_seeds]
+    logger.info("built %d training homes in %.1f s", len(worlds), time.monotonic() - t0)
+    trajectories, success = collect(worlds, config, rollout, None, 1.0, 0)
+    round_success = [success]
+    logger.info("round 0 (expert): %d episodes, success %.2f, %.1f s", len(trajectories), success, time.monotonic() - t0)
+    vae = train_vae(np.concatenate([t.depth for t in trajectories]), config, generator)
+    policy = SruPolicy(config.policy)
+    policy.encoder.load_state_dict(vae.encoder.state_dict())
+    policy.encoder.requires_grad_(False)
+    optimiser = torch.optim.Adam([p for p in policy.parameters() if p.requires_grad], lr=config.bc_lr)
+    data = [(_latents(policy, t), t) for t in trajectories]
+    steps = train_bc(policy, data, config.bc_epochs[0], config, optimiser, generator)
+    for k, beta in enumerate(config.dagger_betas[1:], start=1):
+        new, success = collect(worlds, config, rollout, policy, beta, k)
+        round_success.append(success)
+        data += [(_latents(policy, t), t) for t in new]
+        logger.info("round %d (beta %.2f): policy-mix success %.2f, %d episodes aggregated, %.1f s",
+                    k, beta, success, len(data), time.monotonic() - t0)
+        steps += train_bc(policy, data, config.bc_epochs[k], config, optimiser, generator)
+    return TrainResult(policy, steps, tuple(round_success), sum(len(t.states) for _, t in data))

@@ -1,0 +1,111 @@
+"""The SRU point-goal planner node: depth + odometry + point goal -> /cmd_vel and status.
+
+Thin: declares parameters, converts messages, and calls
+localnav_ros.navigation.sru_controller.PlannerController at a fixed rate (5 Hz by default).
+On the handheld platform the command is the operator's guidance; it is published the same way.
+"""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import numpy as np
+
+from localnav_ros.msgs import depth_to_metres, header, image_to_numpy, make, pose_msg_to_matrix, stamp_to_ns
+from localnav_ros.navigation.safety import PLATFORM_LIMITS, SafetyConfig
+from localnav_ros.navigation.sru_controller import ControllerConfig, PlannerController
+from localnav_ros.navigation.sru_model import DEFAULT_WEIGHTS, SruPlanner
+from localnav_ros.runtime import SENSOR_QOS, Node, run_node
+
+
+class SruPlannerNode(Node):
+    """Publishes TwistStamped (frame base_frame) and localnav_msgs/PlannerStatus every tick."""
+
+    def __init__(self, runtime, **parameter_overrides) -> None:  # noqa: ANN001 - a runtime.Runtime
+        super().__init__("sru_planner", runtime, parameter_overrides)
+        platform = self.declare_parameter("platform", "quadruped")
+        if platform not in PLATFORM_LIMITS:
+            raise ValueError(f"platform {platform!r} is not one of {sorted(PLATFORM_LIMITS)}")
+        rate_hz = self.declare_parameter("rate_hz", 5.0)
+        weights = self.declare_parameter("weights_path", "")
+        enable_timeout_s = self.declare_parameter("enable_timeout_s", 0.0)
+        safety = SafetyConfig(
+            limits=PLATFORM_LIMITS[platform],
+            stop_distance_m=self.declare_parameter("stop_distance_m", 0.4),
+            robot_half_width_m=self.declare_parameter("robot_half_width_m", 0.2),
+            camera_forward_offset_m=self.declare_parameter("camera_forward_offset_m", 0.3),
+            horizontal_fov_rad=math.radians(self.declare_parameter("horizontal_fov_deg", 100.0)),
+            depth_timeout_s=self.declare_parameter("depth_timeout_s", 0.5),
+            odom_timeout_s=self.declare_parameter("odom_timeout_s", 0.5),
+            goal_timeout_s=self.declare_parameter("goal_timeout_s", 60.0),
+            require_enable=self.declare_parameter("require_enable", True),
+            enable_timeout_s=enable_timeout_s if enable_timeout_s > 0 else None,
+            nominal_period_s=1.0 / rate_hz,
+        )
+        config = ControllerConfig(goal_tolerance_m=self.declare_parameter("goal_tolerance_m", 0.75), safety=safety)
+        self.odom_frame = self.declare_parameter("odom_frame", "odom")
+        self.base_frame = self.declare_parameter("base_frame", "base_link")
+        self.controller = PlannerController(config, SruPlanner.load(Path(weights) if weights else DEFAULT_WEIGHTS))
+        self.dropped_goals = 0
+        self.cmd_pub = self.create_publisher("geometry_msgs/msg/TwistStamped",
+                                             self.declare_parameter("cmd_vel_topic", "cmd_vel"), 10)
+        self.status_pub = self.create_publisher("localnav_msgs/msg/PlannerStatus",
+                                                self.declare_parameter("status_topic", "localnav/planner_status"), 10)
+        self.create_subscription("sensor_msgs/msg/Image",
+                                 self.declare_parameter("depth_topic", "zed/zed_node/depth/depth_registered"),
+                                 self.on_depth, SENSOR_QOS)
+        self.create_subscription("nav_msgs/msg/Odometry", self.declare_parameter("odom_topic", "zed/zed_node/odom"),
+                                 self.on_odom, 10)
+        self.create_subscription("geometry_msgs/msg/PoseStamped",
+                                 self.declare_parameter("goal_topic", "localnav/point_goal"), self.on_goal, 10)
+        self.create_subscription("std_msgs/msg/Bool", self.declare_parameter("enable_topic", "localnav/enable"),
+                                 self.on_enable, 10)
+        self.create_timer(1.0 / rate_hz, self.on_tick)
+
+    def _now_ns(self) -> int:
+        return self.get_clock().now().nanoseconds
+
+    def on_depth(self, msg) -> None:  # noqa: ANN001 - sensor_msgs/Image
+        # 32FC1 keeps the ZED's -inf (too close), which the safety layer treats as an obstacle.
+        depth_m = image_to_numpy(msg).astype(np.float32) if msg.encoding == "32FC1" else depth_to_metres(msg)
+        self.controller.on_depth(depth_m, self._now_ns())
+
+    def on_odom(self, msg) -> None:  # noqa: ANN001 - nav_msgs/Odometry (twist in the child frame)
+        twist = msg.twist.twist
+        self.controller.on_odom(pose_msg_to_matrix(msg.pose.pose),
+                                np.array([twist.linear.x, twist.linear.y, twist.linear.z]),
+                                np.array([twist.angular.x, twist.angular.y, twist.angular.z]), self._now_ns())
+
+    def on_goal(self, msg) -> None:  # noqa: ANN001 - geometry_msgs/PoseStamped
+        if msg.header.frame_id != self.odom_frame:
+            self.dropped_goals += 1
+            self.get_logger().warning(f"dropped goal in frame {msg.header.frame_id!r}; send it in {self.odom_frame!r}")
+            return
+        p = msg.pose.position
+        self.controller.set_goal(np.array([p.x, p.y, p.z]), str(stamp_to_ns(msg.header.stamp)), self._now_ns())
+
+    def on_enable(self, msg) -> None:  # noqa: ANN001 - std_msgs/Bool
+        self.controller.on_enable(bool(msg.data), self._now_ns())
+
+    def on_tick(self) -> None:
+        now_ns = self._now_ns()
+        out = self.controller.tick(now_ns)
+        vx, vy, wz = out.command
+        twist = make("geometry_msgs/msg/Twist",
+                     linear=make("geometry_msgs/msg/Vector3", x=vx, y=vy, z=0.0),
+                     angular=make("geometry_msgs/msg/Vector3", x=0.0, y=0.0, z=wz))
+        self.cmd_pub.publish(make("geometry_msgs/msg/TwistStamped", header=header(now_ns, self.base_frame),
+                                  twist=twist))
+        self.status_pub.publish(make("localnav_msgs/msg/PlannerStatus", header=header(now_ns, self.odom_frame),
+                                     goal_id=out.goal_id, state=int(out.state),
+                                     distance_to_goal_m=out.distance_to_goal_m))
+
+
+def main(args=None) -> None:  # noqa: ANN001 - ROS argv
+    """Run the node on rclpy."""
+    run_node(SruPlannerNode, args)
+
+
+if __name__ == "__main__":
+    main()

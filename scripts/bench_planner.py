@@ -1,0 +1,91 @@
+"""Benchmark the SRU planner: PointGoal success, SPL and collisions in unseen homes, and step time.
+
+    .venv/bin/python scripts/bench_planner.py            # 100 episodes in 20 held-out homes
+    .venv/bin/python scripts/bench_planner.py --quick    # 10 episodes in 5 homes (CI smoke run)
+
+Episodes have 2-10 m geodesic distance in homes whose seeds the training never saw; the
+privileged expert runs the same episodes as the reference. Both go through the same controller
+(goal tolerance 0.75 m, quadruped safety layer). Step time is preprocessing (a 640x360 ZED
+depth image down to 40x64) plus one network step, measured against the 200 ms control period.
+Last line: `BENCH planner key=value ...`.
+"""
+
+from __future__ import annotations
+
+import argparse
+import statistics
+import time
+from pathlib import Path
+
+import numpy as np
+import torch
+
+from localnav_ros.navigation.expert import ExpertConfig
+from localnav_ros.navigation.sru_dagger import ImitationSource
+from localnav_ros.navigation.sru_model import DEFAULT_WEIGHTS, SruPlanner
+from localnav_ros.navigation.sru_rollout import EpisodeResult, RolloutConfig, SimWorld, run_episode, sample_episodes
+
+TEST_HOME_SEEDS = tuple(range(101_000, 101_020))  # the sim test split; training uses train-split homes
+CONTROL_PERIOD_MS = 200.0
+
+
+def summarise(results: list[EpisodeResult]) -> dict[str, float]:
+    """Success rate, SPL and % of steps in collision of a set of episodes."""
+    steps = sum(r.steps for r in results)
+    return {"sr": float(np.mean([r.success for r in results])), "spl": float(np.mean([r.spl for r in results])),
+            "collision_pct": 100.0 * sum(r.collisions for r in results) / max(steps, 1)}
+
+
+def step_time_ms(planner: SruPlanner, repeats: int) -> tuple[float, float]:
+    """Median wall and CPU time (ms) of preprocessing + one network step on a 640x360 depth image.
+
+    CPU time is reported beside wall time because on a shared machine wall time includes the
+    time other processes held the core.
+    """
+    rng = np.random.default_rng(0)
+    depth = rng.uniform(0.3, 8.0, (360, 640)).astype(np.float32)
+    state = rng.normal(size=16).astype(np.float32)
+    wall, cpu = [], []
+    for _ in range(repeats):
+        t, c = time.perf_counter(), time.process_time()
+        planner.step(depth, state)
+        wall.append((time.perf_counter() - t) * 1e3)
+        cpu.append((time.process_time() - c) * 1e3)
+    planner.reset()
+    return statistics.median(wall), statistics.median(cpu)
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--quick", action="store_true", help="10 episodes in 5 homes")
+    parser.add_argument("--weights", type=Path, default=DEFAULT_WEIGHTS)
+    parser.add_argument("--threads", type=int, default=1, help="torch threads (1: what one planner core gets)")
+    args = parser.parse_args()
+    torch.set_num_threads(args.threads)
+    homes, per_home = (TEST_HOME_SEEDS[:5], 2) if args.quick else (TEST_HOME_SEEDS, 5)
+    planner = SruPlanner.load(args.weights)
+    rollout = RolloutConfig()
+    policy_results, expert_results = [], []
+    t0 = time.monotonic()
+    for seed in homes:
+        world = SimWorld(seed)
+        for i, episode in enumerate(sample_episodes(world, per_home, seed=seed)):
+            policy_results.append(run_episode(world, episode, planner, rollout))
+            expert = ImitationSource(ExpertConfig(), (*world.planning_grids, world.navgrid), episode.goal_xy, None, 1.0, seed=i)
+            expert_results.append(run_episode(world, episode, expert, rollout, pose_listener=expert.observe_pose))
+    policy, expert = summarise(policy_results), summarise(expert_results)
+    step_ms, step_cpu_ms = step_time_ms(planner, 50 if args.quick else 300)
+    print(f"{len(policy_results)} episodes in {len(homes)} unseen homes, {time.monotonic() - t0:.0f} s")
+    print(f"  planner: success {policy['sr']:.1%}, SPL {policy['spl']:.3f}, steps in collision {policy['collision_pct']:.2f}%")
+    print(f"  expert:  success {expert['sr']:.1%}, SPL {expert['spl']:.3f}, steps in collision {expert['collision_pct']:.2f}%")
+    print(f"  planner/expert: success {policy['sr'] / max(expert['sr'], 1e-9):.2f}, SPL {policy['spl'] / max(expert['spl'], 1e-9):.2f}")
+    print(f"  step (preprocess + network, {args.threads} thread): median {step_ms:.2f} ms = "
+          f"{step_ms / CONTROL_PERIOD_MS:.1%} of the {CONTROL_PERIOD_MS:.0f} ms control period (CPU time {step_cpu_ms:.2f} ms)")
+    print(f"BENCH planner episodes={len(policy_results)} sr={policy['sr']:.3f} spl={policy['spl']:.3f} "
+          f"collision_pct={policy['collision_pct']:.2f} expert_sr={expert['sr']:.3f} expert_spl={expert['spl']:.3f} "
+          f"expert_collision_pct={expert['collision_pct']:.2f} step_ms={step_ms:.2f} step_cpu_ms={step_cpu_ms:.2f} "
+          f"step_fraction_of_period={step_ms / CONTROL_PERIOD_MS:.4f}")
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,83 @@
+"""The planner's per-tick logic: goal handling, memory resets, the network only on fresh inputs."""
+
+import numpy as np
+import pytest
+
+from localnav_ros.navigation.safety import SafetyReason
+from localnav_ros.navigation.sru_controller import ControllerConfig, PlannerController, PlannerState
+from localnav_ros.navigation.sru_errors import NavigationError
+
+MS = 1_000_000
+
+
+class CountingSource:
+    """A command source that drives straight ahead and counts its steps and resets."""
+
+    def __init__(self) -> None:
+        self.steps = 0
+        self.resets = 0
+
+    def step(self, depth_m: np.ndarray, state: np.ndarray) -> np.ndarray:
+        self.steps += 1
+        self.last_state = state
+        return np.array([0.5, 0.0, 0.0], np.float32)
+
+    def reset(self) -> None:
+        self.resets += 1
+
+
+def _fed(controller: PlannerController, now_ns: int, x_m: float = 0.0) -> None:
+    T = np.eye(4)
+    T[0, 3] = x_m
+    controller.on_depth(np.full((40, 64), 5.0, np.float32), now_ns)
+    controller.on_odom(T, np.zeros(3), np.zeros(3), now_ns)
+    controller.on_enable(True, now_ns)
+
+
+def test_the_same_goal_resent_keeps_memory_and_a_new_goal_resets_it():
+    source = CountingSource()
+    controller = PlannerController(ControllerConfig(), source)
+    controller.set_goal(np.array([4.0, 0.0, 0.0]), "a", 0)
+    controller.set_goal(np.array([4.0, 0.004, 0.0]), "b", 100 * MS)
+    assert source.resets == 1
+    controller.set_goal(np.array([4.0, 2.0, 0.0]), "c", 200 * MS)
+    assert source.resets == 2
+
+
+def test_a_tick_steps_the_source_with_the_goal_in_the_state_and_reports_moving():
+    source = CountingSource()
+    controller = PlannerController(ControllerConfig(), source)
+    controller.set_goal(np.array([0.0, 3.0, 0.5]), "g", 0)
+    _fed(controller, 100 * MS)
+    out = controller.tick(100 * MS)
+    assert out.state is PlannerState.MOVING and out.reason is SafetyReason.OK and out.goal_id == "g"
+    assert out.distance_to_goal_m == pytest.approx(3.0)
+    np.testing.assert_allclose(source.last_state[12:16], [0.0, 1.0, 0.0, np.log(4.0)], atol=1e-6)
+    assert out.command[0] == pytest.approx(0.4)  # 2 m/s^2 over the nominal 0.2 s period
+
+
+def test_stale_inputs_stop_without_running_the_network():
+    source = CountingSource()
+    controller = PlannerController(ControllerConfig(), source)
+    controller.set_goal(np.array([5.0, 0.0, 0.0]), "g", 0)
+    _fed(controller, 100 * MS)
+    out = controller.tick(900 * MS)
+    assert out.state is PlannerState.STALE and out.reason is SafetyReason.STALE_DEPTH
+    assert out.command == (0.0, 0.0, 0.0) and source.steps == 0
+
+
+def test_within_tolerance_the_goal_is_reached_and_stays_reached():
+    source = CountingSource()
+    controller = PlannerController(ControllerConfig(goal_tolerance_m=0.75), source)
+    controller.set_goal(np.array([1.0, 0.0, 0.0]), "g", 0)
+    _fed(controller, 100 * MS, x_m=0.3)
+    assert controller.tick(100 * MS).state is PlannerState.REACHED
+    _fed(controller, 200 * MS, x_m=-1.0)
+    assert controller.tick(200 * MS).state is PlannerState.REACHED and source.steps == 0
+
+
+def test_no_goal_is_idle_and_a_bad_goal_is_refused():
+    controller = PlannerController(ControllerConfig(), CountingSource())
+    assert controller.tick(0).state is PlannerState.IDLE
+    with pytest.raises(NavigationError, match="nan"):
+        controller.set_goal(np.array([np.nan, 0.0, 0.0]), "g", 0)
