@@ -1,0 +1,165 @@
+"""The in-process llama.cpp decider: grammar-constrained, seeded, reusing the prompt prefix.
+
+Text prompts are rendered with the model's own chat template and evaluated through
+`Llama.create_completion` on one long-lived `Llama`, which keeps the KV cache of the longest
+common token prefix with the previous call: an episode's prompts share their instructions
+and most of the scene graph, so only the changed tail is evaluated again. Image prompts go
+through llama.cpp's generic multimodal handler (MTMDChatHandler), which re-evaluates the
+whole prompt every time. Token counts and times come from llama.cpp's own perf counters.
+"""
+
+from __future__ import annotations
+
+import logging
+from typing import Any
+
+from localnav_ros.decider.config import LlamaCppConfig, SamplingConfig
+from localnav_ros.decider.errors import DeciderError
+from localnav_ros.decider.grammar import ResponseFormat, ResponseGrammar, build_grammar
+from localnav_ros.decider.llama_loading import load_llama
+from localnav_ros.decider.messages import build_messages
+from localnav_ros.decider.types import DecisionInput, DecisionResult, result_from_text
+
+__all__ = ["LlamaCppBackend"]
+
+logger = logging.getLogger(__name__)
+
+BACKEND_NAME = "llama_cpp"
+
+
+class LlamaCppBackend:
+    """A decider answering with a GGUF model in this process.
+
+    Owns a resettable state (the KV cache); one instance serves one robot and is not
+    thread-safe.
+    """
+
+    def __init__(
+        self, config: LlamaCppConfig, sampling: SamplingConfig, response: ResponseFormat
+    ) -> None:
+        """Load the model and check its contract (chat template, context size).
+
+        Raises:
+            DeciderError: for a missing or corrupt model, or one without a chat template.
+        """
+        import llama_cpp  # load_llama already raised a clear ImportError if missing
+
+        self._lib = llama_cpp
+        self._config = config
+        self._sampling = sampling
+        self._response = response
+        self._llm = load_llama(config)
+        template = self._llm.metadata.get("tokenizer.chat_template", "")
+        if not template:
+            self._llm.close()
+            raise DeciderError(
+                f"model {self._llm.model_path} has no tokenizer.chat_template; "
+                "use an instruct/chat GGUF or one converted with its template"
+            )
+        self._formatter = llama_cpp.llama_chat_format.Jinja2ChatFormatter(
+            template=template,
+            eos_token=self._token_text(self._llm.token_eos()),
+            bos_token=self._token_text(self._llm.token_bos()),
+        )
+        self._sees_images = bool(config.mmproj_path)
+        smallest = build_grammar([], [], response).max_tokens
+        if smallest + 32 > self._llm.n_ctx():
+            raise DeciderError(
+                f"n_ctx={self._llm.n_ctx()} cannot hold even an empty prompt and a "
+                f"{smallest}-token answer; raise n_ctx or lower the reasoning bound"
+            )
+
+    def _token_text(self, token: int) -> str:
+        return self._llm._model.token_get_text(token) if token >= 0 else ""
+
+    @property
+    def model_path(self) -> str:
+        """Path of the loaded GGUF."""
+        return str(self._llm.model_path)
+
+    def prompt_tokens(self, inp: DecisionInput) -> list[int]:
+        """The token sequence a text prompt is evaluated as (chat template applied)."""
+        rendered = self._formatter(messages=build_messages(inp, with_images=False))
+        return self._llm.tokenize(
+            rendered.prompt.encode("utf-8"), add_bos=not rendered.added_special, special=True
+        )
+
+    def reset(self) -> None:
+        """Forget the KV cache, so the next decision evaluates its prompt in full."""
+        self._llm.reset()
+
+    def close(self) -> None:
+        """Free the model and its context."""
+        self._llm.close()
+
+    def _sampling_kwargs(self, inp: DecisionInput, grammar: ResponseGrammar) -> dict[str, Any]:
+        kwargs: dict[str, Any] = {
+            "max_tokens": grammar.max_tokens,
+            "temperature": self._sampling.temperature,
+            "top_p": self._sampling.top_p,
+            "top_k": self._sampling.top_k,
+            "min_p": self._sampling.min_p,
+            "repeat_penalty": self._sampling.repeat_penalty,
+            "seed": inp.seed,
+        }
+        if self._response.use_grammar:
+            kwargs["grammar"] = self._lib.LlamaGrammar.from_string(grammar.text, verbose=False)
+        return kwargs
+
+    def decide(self, inp: DecisionInput) -> DecisionResult:
+        """Answer one request.
+
+        Raises:
+            DeciderError: when the prompt plus the answer budget exceeds n_ctx.
+        """
+        grammar = build_grammar(inp.valid_object_ids, inp.valid_room_ids, self._response)
+        self._lib.llama_perf_context_reset(self._llm.ctx)
+        if self._sees_images and inp.images_rgb():
+            raw_text, prompt_tokens, generated_tokens = self._decide_with_images(inp, grammar)
+            cached = 0
+        else:
+            raw_text, prompt_tokens, generated_tokens, cached = self._decide_text(inp, grammar)
+        perf = self._lib.llama_perf_context(self._llm.ctx)
+        return result_from_text(
+            raw_text,
+            inp,
+            BACKEND_NAME,
+            prompt_tokens=prompt_tokens,
+            generated_tokens=generated_tokens,
+            prompt_seconds=perf.t_p_eval_ms / 1000.0,
+            generation_seconds=perf.t_eval_ms / 1000.0,
+            cached_prompt_tokens=cached,
+        )
+
+    def _check_fits(self, prompt_tokens: int, grammar: ResponseGrammar) -> None:
+        if prompt_tokens + grammar.max_tokens > self._llm.n_ctx():
+            raise DeciderError(
+                f"prompt of {prompt_tokens} tokens plus an answer of up to {grammar.max_tokens} "
+                f"exceeds n_ctx={self._llm.n_ctx()}; raise n_ctx or shorten the prompt"
+            )
+
+    def _decide_text(self, inp: DecisionInput, grammar: ResponseGrammar) -> tuple[str, int, int, int]:
+        tokens = self.prompt_tokens(inp)
+        self._check_fits(len(tokens), grammar)
+        if not self._config.reuse_prefix:
+            self._llm.reset()
+        # Mirrors Llama.generate: the common prefix stays, at least one token is re-evaluated.
+        common = self._lib.Llama.longest_token_prefix(self._llm._input_ids.tolist(), tokens)
+        cached = min(common, len(tokens) - 1)
+        completion = self._llm.create_completion(prompt=tokens, **self._sampling_kwargs(inp, grammar))
+        usage = completion["usage"]
+        return completion["choices"][0]["text"], usage["prompt_tokens"], usage["completion_tokens"], cached
+
+    def _decide_with_images(self, inp: DecisionInput, grammar: ResponseGrammar) -> tuple[str, int, int]:
+        try:
+            completion = self._llm.create_chat_completion(
+                messages=build_messages(inp, with_images=True), **self._sampling_kwargs(inp, grammar)
+            )
+        except ValueError as error:
+            raise DeciderError(
+                f"the multimodal prompt failed in llama.cpp ({error}); raise n_ctx or send "
+                "smaller images"
+            ) from error
+        usage = completion["usage"]
+        content = completion["choices"][0]["message"]["content"] or ""
+        return content, usage["prompt_tokens"], usage["completion_tokens"]

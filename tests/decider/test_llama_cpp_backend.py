@@ -1,0 +1,159 @@
+"""The llama.cpp backend on the real embedded GGUF (SmolLM2-135M-Instruct, Q4_1)."""
+
+import dataclasses
+
+import pytest
+
+from localnav_ros.decider import (
+    DeciderConfig,
+    DeciderError,
+    LlamaCppConfig,
+    ResponseFormat,
+    SamplingConfig,
+    make_backend,
+)
+
+llama_cpp = pytest.importorskip("llama_cpp", reason="llama-cpp-python is not installed")
+
+SHORT = ResponseFormat(history_max_chars=24, reasoning_max_chars=48)
+NO_COT = ResponseFormat(chain_of_thought=False)
+ROOMS = {1: "kitchen", 2: "living room"}
+OBJECTS = {6: "fridge", 12: "sofa", 31: "chair"}
+
+
+def _backend(response=SHORT, **llama_options):
+    llama = LlamaCppConfig(n_ctx=1024, **llama_options)
+    return make_backend(DeciderConfig(backend="llama_cpp", llama_cpp=llama, response=response))
+
+
+@pytest.fixture(scope="module")
+def backend():
+    built = _backend()
+    yield built
+    built.close()
+
+
+def test_the_loaded_model_has_extra_buffer_types_off(backend):
+    assert backend._llm.model_params.use_extra_bufts is False
+
+
+def test_grammar_constrained_answers_always_name_an_allowed_action(backend, episode_prompt):
+    inp = episode_prompt("a sofa", OBJECTS, ROOMS)
+    for seed in (1, 2):
+        result = backend.decide(dataclasses.replace(inp, seed=seed))
+        assert result.valid, (result.raw_text, result.invalid_reason)
+        assert result.raw_text.startswith("<HISTORY>")
+        if result.action == "navigate":
+            assert int(result.argument) in OBJECTS
+        if result.action == "explore":
+            assert int(result.argument) in ROOMS
+        assert result.generated_tokens > 0 and result.backend == "llama_cpp"
+
+
+def test_the_same_seed_from_the_same_state_gives_the_same_answer(backend, episode_prompt):
+    inp = episode_prompt("a chair", OBJECTS, ROOMS)
+    backend.reset()
+    first = backend.decide(inp)
+    backend.reset()
+    second = backend.decide(inp)
+    assert first.raw_text == second.raw_text
+
+
+@pytest.mark.slow
+def test_the_next_prompt_reuses_the_cached_prefix(backend, episode_prompt):
+    backend.reset()
+    first = backend.decide(episode_prompt("a sofa", OBJECTS, ROOMS))
+    grown = {**OBJECTS, 40: "television"}
+    second_input = episode_prompt("a sofa", grown, ROOMS)
+    second = backend.decide(second_input)
+    evaluated = llama_cpp.llama_perf_context(backend._llm.ctx).n_p_eval
+    tokens_first = backend.prompt_tokens(episode_prompt("a sofa", OBJECTS, ROOMS))
+    tokens_second = backend.prompt_tokens(second_input)
+    common = next(i for i, (a, b) in enumerate(zip(tokens_first, tokens_second)) if a != b)
+    assert first.cached_prompt_tokens == 0
+    assert second.cached_prompt_tokens == common
+    assert second.prompt_tokens == len(tokens_second)
+    assert evaluated == len(tokens_second) - common  # llama.cpp's own count of decoded prompt tokens
+
+
+@pytest.mark.slow
+def test_with_reuse_off_every_prompt_is_evaluated_in_full(episode_prompt):
+    backend = _backend(NO_COT, reuse_prefix=False)
+    try:
+        inp = episode_prompt("a sofa", OBJECTS, ROOMS)
+        backend.decide(inp)
+        assert backend.decide(inp).cached_prompt_tokens == 0
+    finally:
+        backend.close()
+
+
+def test_the_no_cot_variant_answers_with_the_action_tag_only(episode_prompt):
+    backend = _backend(NO_COT)
+    try:
+        result = backend.decide(episode_prompt("a fridge", OBJECTS, ROOMS))
+        assert result.valid and result.raw_text.startswith("<ACTION>")
+        assert "<REASONING>" not in result.raw_text
+    finally:
+        backend.close()
+
+
+@pytest.mark.slow
+def test_a_lora_adapter_changes_the_answers(backend, lora_adapter_path, episode_prompt):
+    inp = episode_prompt("a sofa", OBJECTS, ROOMS)
+    backend.reset()
+    base = backend.decide(inp)
+    adapted_backend = _backend(lora_path=str(lora_adapter_path))
+    try:
+        adapted = adapted_backend.decide(inp)
+    finally:
+        adapted_backend.close()
+    assert adapted.valid
+    assert adapted.raw_text != base.raw_text
+
+
+def test_a_prompt_longer_than_the_context_is_refused(backend, episode_prompt):
+    inp = episode_prompt("a sofa", {i: "box" for i in range(1, 400)}, ROOMS)
+    with pytest.raises(DeciderError, match="exceeds n_ctx=1024"):
+        backend.decide(inp)
+
+
+def test_a_missing_model_file_is_a_clear_error(tmp_path):
+    with pytest.raises(DeciderError, match="model file .*missing.gguf does not exist"):
+        _backend(model_path=str(tmp_path / "missing.gguf"))
+
+
+def test_a_file_that_is_not_gguf_is_a_clear_error(tmp_path):
+    path = tmp_path / "model.gguf"
+    path.write_bytes(b"<html>404 not found</html>" * 10)
+    with pytest.raises(DeciderError, match="is not a GGUF file"):
+        _backend(model_path=str(path))
+
+
+def test_a_truncated_model_is_a_clear_error(tmp_path, smollm_path):
+    path = tmp_path / "truncated.gguf"
+    path.write_bytes(smollm_path.read_bytes()[:3_000_000])
+    with pytest.raises(DeciderError, match="could not load model .*truncated.gguf"):
+        _backend(model_path=str(path))
+
+
+def test_a_missing_lora_or_mmproj_is_a_clear_error(tmp_path):
+    with pytest.raises(DeciderError, match="LoRA adapter file .* does not exist"):
+        _backend(lora_path=str(tmp_path / "adapter.gguf"))
+    with pytest.raises(DeciderError, match="mmproj file .* does not exist"):
+        _backend(mmproj_path=str(tmp_path / "mmproj.gguf"))
+
+
+def test_a_context_beyond_the_training_length_is_refused():
+    with pytest.raises(DeciderError, match="n_ctx=16384 exceeds the 8192 tokens"):
+        make_backend(DeciderConfig(llama_cpp=LlamaCppConfig(n_ctx=16384)))
+
+
+def test_sampling_defaults_are_the_papers():
+    assert SamplingConfig() == SamplingConfig(
+        temperature=0.7, top_p=0.8, top_k=20, min_p=0.0, repeat_penalty=1.0
+    )
+
+
+def test_an_mmproj_that_is_not_a_projector_fails_at_start_up(smollm_path):
+    with pytest.raises(DeciderError, match="mmproj .* does not load for model"):
+        _backend(mmproj_path=str(smollm_path))
