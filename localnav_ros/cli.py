@@ -7,7 +7,7 @@ import importlib
 import logging
 import sys
 
-SUBCOMMANDS = ("bag", "prompt", "record", "replay", "run", "train")
+SUBCOMMANDS = ("bag", "bench", "eval", "prompt", "record", "replay", "run", "train")
 """Subcommand modules; each has add_parser(subparsers) and run(args) -> exit code."""
 
 

@@ -11,3 +11,13 @@ def test_bag_info_prints_topics_types_counts_and_duration(realdata, capsys):
 def test_bag_info_on_a_missing_bag_fails_with_a_message(tmp_path, capsys):
     assert main(["bag", "info", str(tmp_path / "missing")]) == 1
     assert "no bag at" in capsys.readouterr().err
+
+
+def test_every_design_command_shape_is_a_subcommand(capsys):
+    import pytest
+
+    for command in ("bag", "record", "run", "replay", "prompt", "eval", "train", "bench"):
+        with pytest.raises(SystemExit) as exit_info:
+            main([command, "--help"])
+        assert exit_info.value.code == 0
+        assert f"localnav {command}" in capsys.readouterr().out

@@ -15,6 +15,8 @@ from collections.abc import Iterator
 from dataclasses import dataclass
 from pathlib import Path
 
+from tqdm import tqdm
+
 from localnav_ros.bags import BagWriter
 from localnav_ros.closedloop.scenarios import Scenario
 from localnav_ros.closedloop.simulation import Simulation, SimulationConfig
@@ -114,8 +116,9 @@ def _yaw(T) -> float:  # noqa: ANN001 - 4x4
 def record_scenario(scenario: Scenario, out: Path, seed: int = 0, config: RecordingConfig = RecordingConfig()) -> int:
     """Record a scenario's scripted run into a bag at out; returns the number of messages."""
     count = 0
-    with BagWriter(out) as writer:
+    with BagWriter(out) as writer, tqdm(desc=f"recording {scenario.name}", unit="msg", disable=None) as bar:
         for topic, typename, stamp_ns, msg in ScriptedRun(scenario, seed, config).messages():
             writer.write(topic, typename, stamp_ns, msg)
             count += 1
+            bar.update()
     return count
