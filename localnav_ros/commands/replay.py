@@ -6,7 +6,9 @@ import argparse
 import json
 from pathlib import Path
 
-from localnav_ros.bags import BagWriter, Recorder, replay_bag
+from tqdm import tqdm
+
+from localnav_ros.bags import BagWriter, Recorder, read_bag, replay
 from localnav_ros.closedloop.graph import REPLAY_NODES, build_nodes
 from localnav_ros.closedloop.runner import CONFIG_DIR, OUTPUT_TOPICS
 from localnav_ros.runtime import InProcessRuntime
@@ -42,7 +44,7 @@ def run(args: argparse.Namespace) -> int:
 
             rerun = attach_rerun(runtime, args.rerun)
         nodes = build_nodes(runtime, names, overrides)
-        result = replay_bag(args.bag, runtime, tail_s=args.tail_s)
+        result = replay(tqdm(read_bag(args.bag), desc="replay", unit="msg"), runtime, tail_s=args.tail_s)
     if rerun is not None:
         rerun.close()
     stats = runtime.stats()
