@@ -18,7 +18,7 @@ import numpy as np
 import torch
 
 from localnav_ros.navigation.sru_errors import NavigationError
-from localnav_ros.navigation.sru_policy import COMMAND_SCALE, STATE_SIZE, SruPolicy, SruPolicyConfig
+from localnav_ros.navigation.sru_policy import STATE_SIZE, SruPolicy, SruPolicyConfig
 from localnav_ros.navigation.vae import DEPTH_SHAPE, LATENT_SHAPE, preprocess_depth
 
 logger = logging.getLogger(__name__)

@@ -19,7 +19,7 @@ from localnav_ros.prompting import (
     parse_style,
     prompt_text,
 )
-from localnav_ros.scene_graph.types import RoomNode, SceneGraph
+from localnav_ros.scene_graph.types import RoomNode
 from tests.prompting.scenes import fixed_graph, fixed_history, large_graph
 
 GOLDEN = Path(__file__).resolve().parents[1] / "resources" / "prompting"

@@ -6,7 +6,6 @@ import json
 from dataclasses import dataclass, field
 
 import pytest
-import torch
 
 from localnav_ros.training import (
     CHECKPOINT_META,
