@@ -21,6 +21,7 @@ from localnav_ros.msgs import make, msg_type
 from localnav_ros.runtime import InProcessRuntime
 from localnav_ros.sim.agents import BodyPose
 from localnav_ros.sim.episodes import SequentialTask, is_success, shortest_route
+from localnav_ros.sim.errors import SimError
 from localnav_ros.sim.home import Home
 from localnav_ros.sim.metrics import EpisodeMetrics, episode_metrics
 from localnav_ros.sim.render import LineOfSight
@@ -136,7 +137,7 @@ class TaskRun:
         success = claimed and is_success(self.home, leg.episode, self.sim.pose, self.los)
         try:
             geodesic = route_length_m(shortest_route(self.home, self.sim.grids, leg.start, leg.episode.view_points_m))
-        except Exception:  # an unreachable goal from where the leg started: SPL is 0 anyway
+        except SimError:  # no goal view point is reachable from where the leg started: SPL is 0 anyway
             geodesic = float("inf")
         leg.result = episode_metrics(
             task_id, leg.episode.goal_text, success, geodesic, self.sim.path_length_m - leg.start_path_m,
