@@ -69,6 +69,11 @@ def yaw_to_quat(yaw_rad: float) -> np.ndarray:
     return np.array([0.0, 0.0, np.sin(yaw_rad / 2.0), np.cos(yaw_rad / 2.0)])
 
 
+def wrap_angle(angle_rad: float) -> float:
+    """An angle in radians wrapped to [-pi, pi)."""
+    return (angle_rad + np.pi) % (2.0 * np.pi) - np.pi
+
+
 def yaw_of(R: np.ndarray) -> float:
     """Heading in radians of a rotation's x axis projected on the ground plane."""
     return float(np.arctan2(R[1, 0], R[0, 0]))

@@ -41,3 +41,11 @@ def test_invert_and_yaw():
     np.testing.assert_allclose(invert(T) @ T, np.eye(4), atol=1e-12)
     assert yaw_of(T[:3, :3]) == pytest.approx(1.2)
     np.testing.assert_allclose(transform_points(invert(T), transform_points(T, np.ones((2, 3)))), np.ones((2, 3)))
+
+
+def test_wrap_angle_maps_into_minus_pi_to_pi():
+    from localnav_ros.geometry import wrap_angle
+
+    assert wrap_angle(3 * np.pi / 2) == pytest.approx(-np.pi / 2)
+    assert wrap_angle(-np.pi) == pytest.approx(-np.pi)
+    assert wrap_angle(0.25) == pytest.approx(0.25)

@@ -2,10 +2,10 @@ rosbag2_bagfile_information:
   version: 9
   storage_identifier: mcap
   duration:
-    nanoseconds: 87600000000
+    nanoseconds: 88800000000
   starting_time:
     nanoseconds_since_epoch: 1765000000000000000
-  message_count: 1027
+  message_count: 1041
   topics_with_message_count:
   - topic_metadata:
       name: /localnav/semantics/compressed
@@ -17,7 +17,7 @@ rosbag2_bagfile_information:
         \    sec: 9223372036\n    nsec: 854775807\n  avoid_ros_namespace_conventions:\
         \ false\n"
       type_description_hash: RIHS01_15640771531571185e2efc8a100baf923961a4d15d5569652e6cb6691e8e371a
-    message_count: 146
+    message_count: 148
   - topic_metadata:
       name: /localnav/task
       type: localnav_msgs/msg/Task
@@ -39,7 +39,7 @@ rosbag2_bagfile_information:
         \    sec: 9223372036\n    nsec: 854775807\n  avoid_ros_namespace_conventions:\
         \ false\n"
       type_description_hash: RIHS01_e369d0f05a23ae52508854b66f6aa0437f3449d652e8cbf22d5abe85d020f087
-    message_count: 146
+    message_count: 148
   - topic_metadata:
       name: /tf_static
       type: tf2_msgs/msg/TFMessage
@@ -61,7 +61,7 @@ rosbag2_bagfile_information:
         \    sec: 9223372036\n    nsec: 854775807\n  avoid_ros_namespace_conventions:\
         \ false\n"
       type_description_hash: RIHS01_b3dfd68ff46c9d56c80fd3bd4ed22c7a4ddce8c8348f2f59c299e73118e7e275
-    message_count: 146
+    message_count: 148
   - topic_metadata:
       name: /zed/zed_node/depth/depth_registered/compressedDepth
       type: sensor_msgs/msg/CompressedImage
@@ -72,7 +72,7 @@ rosbag2_bagfile_information:
         \    sec: 9223372036\n    nsec: 854775807\n  avoid_ros_namespace_conventions:\
         \ false\n"
       type_description_hash: RIHS01_15640771531571185e2efc8a100baf923961a4d15d5569652e6cb6691e8e371a
-    message_count: 146
+    message_count: 148
   - topic_metadata:
       name: /zed/zed_node/odom
       type: nav_msgs/msg/Odometry
@@ -83,7 +83,7 @@ rosbag2_bagfile_information:
         \    sec: 9223372036\n    nsec: 854775807\n  avoid_ros_namespace_conventions:\
         \ false\n"
       type_description_hash: RIHS01_3cc97dc7fb7502f8714462c526d369e35b603cfc34d946e3f2eda2766dfec6e0
-    message_count: 146
+    message_count: 148
   - topic_metadata:
       name: /zed/zed_node/rgb/color/rect/camera_info
       type: sensor_msgs/msg/CameraInfo
@@ -94,7 +94,7 @@ rosbag2_bagfile_information:
         \    sec: 9223372036\n    nsec: 854775807\n  avoid_ros_namespace_conventions:\
         \ false\n"
       type_description_hash: RIHS01_b3dfd68ff46c9d56c80fd3bd4ed22c7a4ddce8c8348f2f59c299e73118e7e275
-    message_count: 146
+    message_count: 148
   - topic_metadata:
       name: /zed/zed_node/rgb/color/rect/image/compressed
       type: sensor_msgs/msg/CompressedImage
@@ -105,7 +105,7 @@ rosbag2_bagfile_information:
         \    sec: 9223372036\n    nsec: 854775807\n  avoid_ros_namespace_conventions:\
         \ false\n"
       type_description_hash: RIHS01_15640771531571185e2efc8a100baf923961a4d15d5569652e6cb6691e8e371a
-    message_count: 146
+    message_count: 148
   compression_format: ''
   compression_mode: ''
   relative_file_paths:
@@ -115,7 +115,7 @@ rosbag2_bagfile_information:
     starting_time:
       nanoseconds_since_epoch: 1765000000000000000
     duration:
-      nanoseconds: 87600000000
-    message_count: 1027
+      nanoseconds: 88800000000
+    message_count: 1041
   custom_data: {}
   ros_distro: jazzy

@@ -72,18 +72,8 @@ class ScriptedRun:
                 else:
                     yield out.topic, out.typename, self.now_ns, out.msg
 
-    def _odom_xy(self, x: float, y: float) -> tuple[float, float]:
-        """A map-frame point in the carrier's odometry frame (its commands are in that frame)."""
-        import numpy as np
-
-        from localnav_ros.geometry import invert
-
-        p = invert(self.sim.T_map_odom) @ np.array([x, y, 0.0, 1.0])
-        return float(p[0]), float(p[1])
-
     def messages(self) -> Iterator[tuple[str, str, int, object]]:
         """Every message of the run in log-time order."""
-        self.sim.frame(self.now_ns)  # the first view sets the odometry frame the commands use
         for out in self.sim.zed.static_messages(self.now_ns):
             yield out.topic, out.typename, self.now_ns, out.msg
         for leg in self.task.legs:
@@ -93,24 +83,20 @@ class ScriptedRun:
             room = self.home.room(target.room_id)
             centre = self.sim.grids[room.floor].nearest_free(((room.min_xy_m[0] + room.max_xy_m[0]) / 2,
                                                               (room.min_xy_m[1] + room.max_xy_m[1]) / 2))
-            self.sim.go_to(self._odom_xy(*centre), None)
+            self.sim.go_to_map(centre, None)
             yield from self._frames_until_idle()
             self.sim.look_around()
             yield from self._frames_until_idle()
             spot = shortest_route(self.home, self.sim.grids, self.sim.pose, leg.view_points_m)[-1]
-            self.sim.go_to(self._odom_xy(spot[0], spot[1]), None)
+            self.sim.go_to_map((spot[0], spot[1]), None)
             yield from self._frames_until_idle()
             facing = math.atan2(target.position_m[1] - self.sim.pose.y_m, target.position_m[0] - self.sim.pose.x_m)
-            self.sim.turn_to(facing - _yaw(self.sim.T_map_odom))
+            self.sim.turn_to_map(facing)
             yield from self._frames_until_idle(self.config.pause_s)
         remaining = self.config.min_duration_s - (self.now_ns - START_NS) / 1e9
         if remaining > 0:
             self.sim.look_around()
             yield from self._frames_until_idle(remaining)
-
-
-def _yaw(T) -> float:  # noqa: ANN001 - 4x4
-    return math.atan2(T[1, 0], T[0, 0])
 
 
 def record_scenario(scenario: Scenario, out: Path, seed: int = 0, config: RecordingConfig = RecordingConfig()) -> int:

@@ -13,7 +13,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from localnav_ros.geometry import invert, pose_to_matrix, yaw_of, yaw_to_quat
+from localnav_ros.geometry import invert, pose_to_matrix, wrap_angle, yaw_of, yaw_to_quat
 from localnav_ros.msgs import pose_msg_to_matrix
 from localnav_ros.sim.agents import (
     BodyPose,
@@ -21,7 +21,6 @@ from localnav_ros.sim.agents import (
     HandheldConfig,
     QuadrupedAgent,
     teleport_poses,
-    wrap_angle,
 )
 from localnav_ros.sim.camera import ZED2I_640X360, CameraIntrinsics
 from localnav_ros.sim.errors import SimError
@@ -103,7 +102,10 @@ class Simulation:
 
         False when the goal is unreachable; the carrier then stays where it is.
         """
-        xy_m, yaw_rad = self.to_map(xy_odom_m, yaw_odom_rad)
+        return self.go_to_map(*self.to_map(xy_odom_m, yaw_odom_rad))
+
+    def go_to_map(self, xy_m: tuple[float, float], yaw_rad: float | None) -> bool:
+        """go_to for a goal already in the map frame (a script that knows the ground truth)."""
         floor = self.pose.floor(self.home.floor_height_m)
         try:
             if self.config.mode == "privileged":
@@ -121,6 +123,10 @@ class Simulation:
     def turn_to(self, yaw_odom_rad: float) -> None:
         """Turn in place to a heading in the odometry frame."""
         _, yaw_rad = self.to_map((self.pose.x_m, self.pose.y_m), yaw_odom_rad)
+        self.turn_to_map(yaw_rad)
+
+    def turn_to_map(self, yaw_rad: float) -> None:
+        """turn_to for a heading already in the map frame."""
         if self.config.mode == "privileged":
             self._queue = self._turn(self.pose, yaw_rad)
         elif isinstance(self.agent, HandheldAgent):

@@ -22,7 +22,8 @@ from dataclasses import dataclass, field
 
 from localnav_ros.navigation.navigator_actions import Action, ActionPlanner
 from localnav_ros.navigation.navigator_config import NavigatorConfig, NavigatorMode
-from localnav_ros.navigation.navigator_goals import GoalRejected, PoseGoal, planar_distance_m, wrap_angle_rad
+from localnav_ros.geometry import wrap_angle
+from localnav_ros.navigation.navigator_goals import GoalRejected, PoseGoal, planar_distance_m
 from localnav_ros.navigation.navigator_types import (
     DecisionIn,
     DecisionRequestOut,
@@ -295,7 +296,7 @@ class Navigator:
         position, yaw = self._pose
         elapsed_ns = now_ns - action.step_start_ns
         if action.looking:
-            if abs(wrap_angle_rad(yaw - action.goal.yaw_rad)) < cfg.heading_tolerance_rad:
+            if abs(wrap_angle(yaw - action.goal.yaw_rad)) < cfg.heading_tolerance_rad:
                 self._step_done(True, "", now_ns, out)
             elif elapsed_ns > cfg.heading_timeout_s * _NS:
                 logger.info("look-around heading %.0f deg not reached in %.0f s; going on",

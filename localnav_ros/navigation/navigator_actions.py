@@ -11,6 +11,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 
+from localnav_ros.geometry import wrap_angle
 from localnav_ros.navigation.navigator_config import NavigatorConfig
 from localnav_ros.navigation.navigator_goals import (
     FreeSpace,
@@ -20,7 +21,6 @@ from localnav_ros.navigation.navigator_goals import (
     object_goal,
     ranked_frontiers,
     room_goal,
-    wrap_angle_rad,
 )
 from localnav_ros.navigation.navigator_types import OperatorCommand
 from localnav_ros.prompting.history import HistoryEntry, Outcome
@@ -113,7 +113,7 @@ class Action:
                 return None
             steps = self.config.lookaround_steps
             self.looking, self.look_start_ns = True, now_ns
-            self.headings_rad = [wrap_angle_rad(yaw + 2.0 * math.pi * k / steps) for k in range(1, steps + 1)]
+            self.headings_rad = [wrap_angle(yaw + 2.0 * math.pi * k / steps) for k in range(1, steps + 1)]
             heading = self.headings_rad.pop(0)
             turn = f"turn left slowly once around on the spot ({steps} stops of {360 // steps} degrees)"
             return PoseGoal(position, heading), OperatorCommand.LOOK_AROUND, turn

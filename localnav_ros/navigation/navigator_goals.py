@@ -55,11 +55,6 @@ def heading_rad(from_m: Iterable[float], to_m: Iterable[float]) -> float:
     return math.atan2(ty - fy, tx - fx) if (tx, ty) != (fx, fy) else 0.0
 
 
-def wrap_angle_rad(angle: float) -> float:
-    """An angle in [-pi, pi)."""
-    return (angle + math.pi) % (2.0 * math.pi) - math.pi
-
-
 class FreeSpace:
     """Path lengths from one start point over a graph's places (Dijkstra, planar edge lengths).
 
