@@ -168,6 +168,4 @@ class Simulation:
         messages = self.zed.messages(self.renderer.render(T_map_optical), T_map_optical, stamp_ns)
         odom = next(m.msg for m in messages if m.typename == "nav_msgs/msg/Odometry")
         self.T_map_odom = T_map_optical @ invert(T_LINK_OPTICAL) @ invert(pose_msg_to_matrix(odom.pose.pose))
-        # Pose first, as a driver whose odometry runs faster than its images delivers it: consumers
-        # pair each image with the pose nearest its stamp when the image arrives.
-        return sorted(messages, key=lambda m: m.typename not in ("nav_msgs/msg/Odometry", "tf2_msgs/msg/TFMessage"))
+        return messages

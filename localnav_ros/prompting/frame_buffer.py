@@ -1,7 +1,8 @@
 """Recent camera frames with their poses, so a decision request can name its look-around window.
 
-RGB, depth and odometry arrive as separate streams; the buffer pairs each RGB image with the
-nearest pose and depth in time (dropping it, counted, when none is near enough) and keeps a
+RGB, depth and odometry arrive as separate streams, in any order; the buffer pairs each RGB image
+with the nearest pose and depth in time. An image newer than every pose waits (a few of them) for
+its pose to arrive; one that no pose comes near is dropped and counted. The buffer keeps a
 thinned history (keep_rate_hz over window_s) for the panorama, plus the newest frame for the
 set-of-marks image. Images are stored at the prompt's size and depth at half of it, which bounds
 memory at about 75 MB for the defaults (80 frames). Time is passed in with every message.
@@ -22,6 +23,7 @@ from localnav_ros.prompting.marks import CameraFrame, resized
 logger = logging.getLogger(__name__)
 
 _RECENT = 64  # poses and depth images kept for pairing (a few seconds at sensor rates)
+_PENDING = 4  # RGB images waiting for a pose newer than any received so far
 
 
 @dataclass(frozen=True)
@@ -65,12 +67,22 @@ class FrameBuffer:
         """Forget every frame, pose and depth image."""
         self._poses: deque[tuple[int, np.ndarray]] = deque(maxlen=_RECENT)
         self._depths: deque[tuple[int, np.ndarray]] = deque(maxlen=_RECENT)
+        self._pending: deque[tuple[int, np.ndarray, np.ndarray]] = deque()
         self._frames: deque[CameraFrame] = deque()
         self._latest: CameraFrame | None = None
 
     def add_pose(self, stamp_ns: int, T_map_optical: np.ndarray) -> None:
         """Record the optical frame's pose at stamp_ns."""
         self._insert(self._poses, stamp_ns, np.asarray(T_map_optical, dtype=float))
+        waiting, self._pending = self._pending, deque()
+        newest_ns = self._poses[-1][0]
+        for rgb_stamp_ns, rgb, K in waiting:
+            if self._pair(rgb_stamp_ns, rgb, K):
+                continue
+            if newest_ns - rgb_stamp_ns > self.config.max_pose_gap_s * 1e9:
+                self._drop_no_pose(rgb_stamp_ns)
+            else:
+                self._pending.append((rgb_stamp_ns, rgb, K))
 
     def add_depth(self, stamp_ns: int, depth_m: np.ndarray) -> None:
         """Record a depth image (metres, NaN unknown), stored at half the prompt image's size."""
@@ -79,16 +91,31 @@ class FrameBuffer:
         self._insert(self._depths, stamp_ns, small)
 
     def add_rgb(self, stamp_ns: int, rgb: np.ndarray, K: np.ndarray) -> bool:
-        """Pair an RGB image (H, W, 3 RGB, intrinsics K) with pose and depth; False if it was dropped."""
+        """Pair an RGB image (H, W, 3 RGB, intrinsics K) with pose and depth; False if not (yet) paired.
+
+        An image newer than every pose received so far waits for its pose (see add_pose).
+        """
+        if self._pair(stamp_ns, rgb, K):
+            return True
+        if not self._poses or stamp_ns > self._poses[-1][0]:
+            if len(self._pending) == _PENDING:
+                self._drop_no_pose(self._pending.popleft()[0])
+            self._pending.append((stamp_ns, rgb, K))
+        else:
+            self._drop_no_pose(stamp_ns)
+        return False
+
+    def _drop_no_pose(self, stamp_ns: int) -> None:
+        self.dropped["no_pose"] += 1
+        if self.dropped["no_pose"] == 1:
+            logger.warning("rgb at %d ns has no pose within %.2f s; frames wait for odometry",
+                           stamp_ns, self.config.max_pose_gap_s)
+
+    def _pair(self, stamp_ns: int, rgb: np.ndarray, K: np.ndarray) -> bool:
+        """Store the frame if a pose lies within max_pose_gap_s of its stamp."""
         cfg = self.config
-        pose_stamps = [s for s, _ in self._poses]
-        pose_at = _nearest(pose_stamps, stamp_ns, int(cfg.max_pose_gap_s * 1e9))
+        pose_at = _nearest([s for s, _ in self._poses], stamp_ns, int(cfg.max_pose_gap_s * 1e9))
         if pose_at is None:
-            self.dropped["no_pose"] += 1
-            if self.dropped["no_pose"] == 1:
-                logger.warning(
-                    "rgb at %d ns has no pose within %.2f s; frames wait for odometry", stamp_ns, cfg.max_pose_gap_s
-                )
             return False
         depth_at = _nearest([s for s, _ in self._depths], stamp_ns, int(cfg.max_depth_gap_s * 1e9))
         frame = resized(

@@ -22,6 +22,15 @@ def test_an_rgb_image_without_a_near_pose_is_dropped_and_counted() -> None:
     assert buffer.dropped["no_pose"] == 2 and buffer.latest() is None
 
 
+def test_an_rgb_image_that_arrives_before_its_pose_is_paired_when_the_pose_comes() -> None:
+    buffer = FrameBuffer()
+    buffer.add_pose(0, camera_at((1.0, 0.0, 1.0), 0.0))
+    assert not buffer.add_rgb(500 * MS, rgb(), K_640)  # its pose is still on the way
+    buffer.add_pose(502 * MS, camera_at((2.0, 0.0, 1.0), 0.0))
+    assert buffer.latest().T_map_optical[0, 3] == 2.0 and buffer.latest().stamp_ns == 500 * MS
+    assert buffer.dropped["no_pose"] == 0
+
+
 def test_rgb_takes_the_nearest_pose_and_depth() -> None:
     buffer = FrameBuffer()
     buffer.add_pose(90 * MS, camera_at((1.0, 0.0, 1.0), 0.0))
