@@ -41,4 +41,5 @@ navigator:
     mode: handheld                         # publish operator pose commands besides point goals
     success_distance_m: 1.0                # paper: ObjectNav success radius
     goal_tolerance_m: 0.75
+    approach_tolerance_m: 0.25             # navigate(): walk right up to the spot
     max_queries: 25

@@ -128,13 +128,16 @@ class Navigator:
         return self._with_status(out, now_ns)
 
     def on_planner_status(self, goal_id: str, state: int, now_ns: int) -> list[NavigatorOutput]:
-        """The planner's state for goal_id (the goal's stamp in ns as text); BLOCKED or STALE for
-        the current goal, held planner_block_grace_s, fails it. Older goals' statuses are ignored."""
+        """The planner's state for goal_id (the goal's stamp in ns as text): REACHED for the current
+        goal ends its step; BLOCKED or STALE, held planner_block_grace_s, fails it. Older goals'
+        statuses are ignored."""
         out: list[NavigatorOutput] = []
         action = self._action
         if action is None or action.looking or not goal_id.isdigit() or int(goal_id) < action.first_sent_ns:
             return out
-        if state in (PlannerState.BLOCKED, PlannerState.STALE):
+        if state == PlannerState.REACHED:
+            self._step_done(True, "", now_ns, out)
+        elif state in (PlannerState.BLOCKED, PlannerState.STALE):
             if action.blocked_since_ns is None:
                 action.blocked_since_ns = now_ns
             if now_ns - action.blocked_since_ns >= self.config.planner_block_grace_s * _NS:
@@ -302,7 +305,9 @@ class Navigator:
                 logger.info("look-around heading %.0f deg not reached in %.0f s; going on",
                             math.degrees(action.goal.yaw_rad), cfg.heading_timeout_s)
                 self._step_done(True, "", now_ns, out)
-        elif planar_distance_m(position, action.goal.position_m) < cfg.goal_tolerance_m:
+        elif planar_distance_m(position, action.goal.position_m) < (
+            cfg.approach_tolerance_m if action.name == "navigate" else cfg.goal_tolerance_m
+        ):
             self._step_done(True, "", now_ns, out)
         elif elapsed_ns > cfg.goal_timeout_s * _NS:
             self._step_done(False, "timed out", now_ns, out)

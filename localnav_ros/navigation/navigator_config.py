@@ -30,6 +30,9 @@ class NavigatorConfig:
             navigate() picks a free spot this close to the object.
         goal_tolerance_m: planar distance at which a point goal counts as reached (the SRU
             planner's 0.75 m, so both agree on arrival).
+        approach_tolerance_m: navigate()'s spot counts as reached only this close, or when the
+            planner reports it reached: stopping goal_tolerance_m short of a spot near the rim of
+            the success zone (a handheld operator, the privileged simulator) would end outside it.
         fallback_standoff_m: without a qualifying free place, the goal lies this far from the
             object's centre toward the agent.
         place_link_radius_m: a point joins the free-space places graph through places this close;
@@ -57,6 +60,7 @@ class NavigatorConfig:
     mode: NavigatorMode = NavigatorMode.ROBOT
     success_distance_m: float = 1.0
     goal_tolerance_m: float = 0.75
+    approach_tolerance_m: float = 0.25
     fallback_standoff_m: float = 0.8
     place_link_radius_m: float = 1.5
     lookaround_steps: int = 6
@@ -69,14 +73,14 @@ class NavigatorConfig:
     decision_timeout_s: float = 120.0
     max_invalid_retries: int = 3
     max_queries: int = 25
-    history_length: int = 5
+    history_length: int = 10
     odom_jump_m: float = 2.0
 
     def __post_init__(self) -> None:
         """Reject values the state machine cannot work with, naming the field and the fix."""
         object.__setattr__(self, "mode", _mode(self.mode))
-        positive = ("success_distance_m", "goal_tolerance_m", "place_link_radius_m", "heading_tolerance_rad",
-                    "heading_timeout_s", "goal_timeout_s", "goal_resend_s", "decision_timeout_s", "odom_jump_m")
+        positive = ("success_distance_m", "goal_tolerance_m", "approach_tolerance_m", "place_link_radius_m",
+                    "heading_tolerance_rad", "heading_timeout_s", "goal_timeout_s", "goal_resend_s", "decision_timeout_s", "odom_jump_m")
         for name in positive:
             value = getattr(self, name)
             if not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0):

@@ -111,14 +111,32 @@ def test_navigate_goal_is_a_free_place_within_success_distance_facing_the_object
     assert run.nav.status(run.now).state == NavState.MOVING
 
 
-def test_arrival_within_goal_tolerance_reports_reached_in_the_next_request():
+def test_navigate_arrives_only_within_the_approach_tolerance_of_its_spot():
     run = Run()
     run.decide("navigate", "12")
-    run.odom((2.0, 1.0, 0.5), 0.0)
+    run.odom((2.6, 1.6, 0.5), 0.0)  # 0.57 m short: inside goal_tolerance_m, so short of the success zone
     assert len(run.all(DecisionRequestOut)) == 1
-    run.odom((2.6, 1.6, 0.5), 0.0)  # 0.57 m short of the goal: inside the 0.75 m tolerance
+    run.odom((2.9, 1.9, 0.5), 0.0)  # 0.14 m short: inside the 0.25 m approach tolerance
     request = run.last(DecisionRequestOut)
     assert (request.request_id, request.history) == ("t1-2", ("navigate(O(12)): reached",))
+
+
+def test_explore_arrives_within_goal_tolerance_of_the_room_centre():
+    run = Run()
+    run.decide("explore", "1")
+    goal = run.last(PointGoalOut).goal.position_m
+    run.odom((goal[0] - 0.6, goal[1], 0.5), 0.0)
+    assert run.nav.status(run.now).state == NavState.LOOKING_AROUND
+
+
+def test_a_planner_reporting_the_goal_reached_ends_the_step():
+    run = Run()
+    run.decide("navigate", "12")
+    goal_id = str(run.last(PointGoalOut).stamp_ns)
+    run.odom((2.3, 1.3, 0.5), 0.0)
+    assert len(run.all(DecisionRequestOut)) == 1
+    run.feed(run.nav.on_planner_status(goal_id, PlannerState.REACHED, run.now))
+    assert run.last(DecisionRequestOut).history == ("navigate(O(12)): reached",)
 
 
 def test_navigate_picks_the_candidate_nearest_by_path_among_several():

@@ -74,13 +74,13 @@ def test_a_task_is_asked_for_then_navigate_becomes_a_point_goal_facing_the_objec
     assert yaw_of(quat_to_matrix((q.x, q.y, q.z, q.w))) == pytest.approx(math.atan2(0.5, 0.6))
     assert seen["/localnav/pose_command"] == []  # robot mode
     runtime.publish("/zed/zed_node/odom", odometry(5 * S // 2, 1.8, 0.0, 0.0), 5 * S // 2)
-    runtime.publish("/zed/zed_node/odom", odometry(3 * S, 3.5, 0.1, 0.0), 3 * S)
+    runtime.publish("/zed/zed_node/odom", odometry(3 * S, 3.79, 0.1, 0.0), 3 * S)  # within the approach tolerance
     runtime.spin_until(4 * S)
     request = seen["/localnav/decision_request"][-1]
     assert (request.request_id, list(request.history)) == ("t1-2", ["navigate(O(3)): reached"])
     status = seen["/localnav/status"][-1]
     assert (status.task_id, status.state, status.queries, status.current_action) == ("t1", 1, 2, "")
-    assert status.distance_travelled_m == pytest.approx(1.8 + math.hypot(1.7, 0.1))
+    assert status.distance_travelled_m == pytest.approx(1.8 + math.hypot(1.99, 0.1))
     assert runtime.stats().errors == 0
 
 
