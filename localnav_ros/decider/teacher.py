@@ -84,11 +84,18 @@ class _Past:
     explored_rooms: frozenset[int]
     failed_rooms: frozenset[int]
     frontiers_exhausted: bool
+    just_reached: int | None
 
 
 def _read_history(lines: tuple[str, ...]) -> _Past:
-    reached, failed_objects, explored, failed_rooms = set(), set(), set(), set()
+    """What the history lines say was done. A navigate() that failed is ruled out until the agent
+    has moved on (an explored room or a new one changes the free space, so it may work then), and
+    for good once it failed twice."""
+    reached, explored, failed_rooms = set(), set(), set()
+    failures: dict[int, int] = {}
+    pending: set[int] = set()
     exhausted = False
+    just_reached = None
     for line in lines:
         match = _HISTORY_LINE.match(line)
         if not match:
@@ -97,16 +104,28 @@ def _read_history(lines: tuple[str, ...]) -> _Past:
         numbers = re.findall(r"\d+", argument)
         ident = int(numbers[-1]) if numbers else None
         bad = any(w in outcome for w in ("fail", "invalid", "unreachable", "blocked"))
+        just_reached = ident if action == "navigate" and not bad else None
         if action == "navigate" and ident is not None:
-            (failed_objects if bad else reached).add(ident)
+            if bad:
+                failures[ident] = failures.get(ident, 0) + 1
+                pending.add(ident)
+            else:
+                reached.add(ident)
         elif action == "explore" and ident is not None:
-            (failed_rooms if bad else explored).add(ident)
+            if bad:
+                failed_rooms.add(ident)
+            else:
+                explored.add(ident)
+                pending.clear()
         elif action == "find_new_rooms":
             if "new room" in outcome:
                 exhausted = False
+                pending.clear()
             elif "no frontier" in outcome or bad:
                 exhausted = True
-    return _Past(frozenset(reached), frozenset(failed_objects), frozenset(explored), frozenset(failed_rooms), exhausted)
+    failed_objects = pending | {i for i, n in failures.items() if n >= 2}
+    return _Past(frozenset(reached), frozenset(failed_objects), frozenset(explored), frozenset(failed_rooms), exhausted,
+                 just_reached)
 
 
 def room_types(view: PromptView, room_id: int) -> dict[str, float]:
@@ -163,11 +182,15 @@ class TeacherBackend:
             near_labels = {view.objects[i].label for i in view.nearby_ids if i in view.objects and i != object_id}
             return all(c in near_labels for c in goal.context)
 
-        # In reach: listed within 1 m, or just reached by navigate() (big objects' centres lie further).
+        # Done only right after navigate() reached it: "within 1 m" in the graph is an estimate, and
+        # a spot on its rim can lie outside the real success zone; navigate() walks right up to it.
         here = [i for i in sorted(view.nearby_ids | past.reached_objects) if matches(i)]
-        if any(context_met(i) for i in here):
-            which = next(i for i in here if context_met(i))
-            return said, rng.choice(_DONE).format(goal=pretty, id=which), "done()"
+        fitting = [i for i in here if context_met(i)]
+        if past.just_reached in fitting:
+            return said, rng.choice(_DONE).format(goal=pretty, id=past.just_reached), "done()"
+        if fitting:
+            which = fitting[0]
+            return said, rng.choice(_APPROACH).format(goal=pretty, id=which), f"navigate({which})"
         # A matching object in reach that lacks the goal's context is seen and ruled out.
         seen = past.reached_objects | set(here)
         rejected = past.failed_objects | {i for i in seen if matches(i) and not context_met(i)}
@@ -182,8 +205,17 @@ class TeacherBackend:
             return said, rng.choice(_NAVIGATE).format(goal=pretty, id=best.id), f"navigate({best.id})"
         valid_rooms = [r for r in view.rooms if (r in inp.valid_room_ids or not inp.valid_room_ids)]
         unexplored = [r for r in valid_rooms if r not in past.explored_rooms | past.failed_rooms]
+        # A listed goal that could not be reached: go into its room first, then try again.
+        blocked_rooms = sorted({o.room_id for o in view.objects.values()
+                                if o.label == goal.target and o.id in past.failed_objects and o.room_id in unexplored})
+        if blocked_rooms:
+            room = blocked_rooms[0]
+            return said, rng.choice(_EXPLORE_BLOCKED).format(goal=pretty, room=room), f"explore(R({room}))"
         scored = sorted(unexplored, key=lambda r: (-room_score(view, r, goal), r != view.current_room_id, r))
-        if scored and (room_score(view, scored[0], goal) >= self._config.promising_score or past.frontiers_exhausted):
+        # A goal without a usual room (a lamp, a picture) may be in any room: search the known ones first.
+        anywhere = goal.target not in GOAL_ROOMS
+        if scored and (room_score(view, scored[0], goal) >= self._config.promising_score or past.frontiers_exhausted
+                       or anywhere):
             room = scored[0]
             return said, rng.choice(_EXPLORE).format(goal=pretty, room=room), f"explore(R({room}))"
         if view.current_room_id is not None and view.current_room_id in unexplored:
@@ -212,6 +244,10 @@ _DONE = (
     "I am next to {goal} O({id}); it fits the description. Done.",
     "Goal reached: {goal} O({id}) is within 1 m.",
 )
+_APPROACH = (
+    "The {goal} O({id}) is close and fits the goal; stepping right up to it before stopping.",
+    "O({id}) is the {goal} I want and it is near; I go next to it.",
+)
 _NAVIGATE = (
     "The scene graph lists {goal} O({id}); going to it.",
     "A {goal} is in the graph as O({id}), so I navigate there.",
@@ -221,6 +257,10 @@ _EXPLORE = (
     "No {goal} listed yet; R({room}) is the room most likely to hold one, so I explore it.",
     "R({room}) looks like the kind of room with a {goal}; exploring it.",
     "The objects in R({room}) suggest a {goal} may be there; I will look around it.",
+)
+_EXPLORE_BLOCKED = (
+    "The {goal} could not be reached from here; I explore its room R({room}) to get closer.",
+    "No way to the {goal} yet; going into R({room}) first, then I try again.",
 )
 _LOOK_HERE = (
     "No {goal} seen yet and no room looks promising; I look around R({room}) first.",

@@ -60,8 +60,41 @@ def test_a_chair_without_a_person_next_to_it_is_ruled_out_for_one_with_a_person(
     rooms = ["R(0): chair_O(1)", "R(1): chair_O(3), person_O(4), table_O(6)"]
     result = decide(prompt("a chair with a person sitting on it", "R(0)", "chair_O(1)", rooms), objects={1, 3, 4, 6})
     assert (result.action, result.argument) == ("navigate", "3")
-    done = decide(prompt("a chair with a person sitting on it", "R(1)", "chair_O(3), person_O(4)", rooms), objects={1, 3, 4, 6})
+    done = decide(prompt("a chair with a person sitting on it", "R(1)", "chair_O(3), person_O(4)", rooms,
+                         ["navigate(O(3)): reached"]), objects={1, 3, 4, 6})
     assert done.action == "done"
+
+
+def test_a_goal_listed_within_reach_is_walked_up_to_before_done():
+    rooms = ["R(0): sofa_O(2), table_O(5)"]
+    near = decide(prompt("a sofa", "R(0)", "sofa_O(2)", rooms, ["explore(R(0)): reached (looked around)"]), objects={2, 5})
+    assert (near.action, near.argument) == ("navigate", "2")
+    arrived = decide(prompt("a sofa", "R(0)", "sofa_O(2)", rooms, ["explore(R(0)): reached (looked around)",
+                                                                  "navigate(O(2)): reached"]), objects={2, 5})
+    assert arrived.action == "done"
+
+
+def test_an_unreachable_goal_is_tried_again_only_after_moving_and_never_a_third_time():
+    rooms = ["R(0): sofa_O(2)", "R(1): table_O(5)"]
+    failed = ["navigate(O(2)): invalid (unreachable)"]
+    assert decide(prompt("a sofa", "R(1)", "", rooms, failed), objects={2, 5}).action != "navigate"
+    moved = failed + ["explore(R(0)): reached (looked around)"]
+    assert decide(prompt("a sofa", "R(1)", "", rooms, moved), objects={2, 5}).argument == "2"
+    twice = moved + ["navigate(O(2)): invalid (unreachable)", "explore(R(1)): reached (looked around)"]
+    assert decide(prompt("a sofa", "R(1)", "", rooms, twice), objects={2, 5}).action != "navigate"
+
+
+def test_a_listed_goal_that_could_not_be_reached_has_its_room_explored_first():
+    rooms = ["R(0): table_O(5)", "R(1): sofa_O(2)"]
+    result = decide(prompt("a sofa", "R(0)", "", rooms, ["navigate(O(2)): invalid (unreachable)"]), objects={2, 5})
+    assert (result.action, result.argument) == ("explore", "1")
+
+
+def test_a_goal_without_a_usual_room_searches_the_known_rooms_before_new_ones():
+    rooms = ["R(0): sofa_O(1)", "R(1): toilet_O(2)"]
+    history = ["explore(R(0)): reached (looked around)"]
+    result = decide(prompt("a lighting", "R(0)", "", rooms, history), objects={1, 2}, rooms={0, 1})
+    assert (result.action, result.argument) == ("explore", "1")
 
 
 def test_without_the_goal_the_most_likely_room_is_explored():
