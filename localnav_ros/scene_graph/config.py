@@ -40,6 +40,10 @@ class SceneGraphConfig:
     free_pixel_stride: int = 8
     free_surface_margin_m: float = 0.1
     carve_too_far: bool = True
+    # The camera's own path is free space: a column of this radius, from the camera down this far,
+    # is carved along it (joins rooms through doorways the depth rays only grazed). 0 disables.
+    traversed_radius_m: float = 0.2
+    traversed_depth_m: float = 0.45
     hit_logodds: int = 4
     miss_logodds: int = 1
     max_logodds: int = 40
@@ -92,6 +96,11 @@ class SceneGraphConfig:
             raise SceneGraphError(
                 f"map_margin_m={self.map_margin_m} must be at least two voxels: neighbour lookups rely on an "
                 f"unobserved margin around the map"
+            )
+        if not (self.traversed_radius_m >= 0 and self.traversed_depth_m >= 0):
+            raise SceneGraphError(
+                f"traversed_radius_m={self.traversed_radius_m} and traversed_depth_m={self.traversed_depth_m} must be "
+                f">= 0 (0 turns the camera-path carving off)"
             )
         for name in ("obstacle_band_m", "frontier_band_m"):
             low, high = getattr(self, name)

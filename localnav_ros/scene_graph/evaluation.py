@@ -70,10 +70,13 @@ class TourRecord:
 
 
 def render_tour(
-    home: Any, poses: list[np.ndarray], camera: PinholeCamera, *, seed: int, period_ns: int = 200_000_000,
+    home: Any, poses: list[np.ndarray], camera: PinholeCamera, *, seed: int, period_ns: int = 500_000_000,
     min_pixels: int = 40, record: TourRecord | None = None,
 ) -> Iterator[Frame]:
-    """Frames of the home along poses: ZED-noised depth, ground-truth category labels."""
+    """Frames of the home along poses: ZED-noised depth, ground-truth category labels.
+
+    period_ns spaces the frames: 0.5 s makes the tour's steps walking speed and its turns (a path
+    corner, a look-around step) ones a real camera makes, so the pose gate accepts them."""
     from localnav_ros.sim.camera import CameraIntrinsics, ZedDepthModel
     from localnav_ros.sim.render import Renderer
 

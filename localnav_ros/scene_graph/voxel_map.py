@@ -28,6 +28,10 @@ _Z_MARGIN_M = 0.5
 _SHAPE_QUANTUM = 8
 
 
+_MAX_SWEEP_M = 1.0
+"""Camera steps up to this long between integrated frames are swept as traversed free space."""
+
+
 class VoxelMap:
     """The fused voxel map; `integrate` adds one frame, the arrays are read by the extractors."""
 
@@ -46,6 +50,7 @@ class VoxelMap:
         self.label = np.full((0, 0, 0), NO_LABEL, dtype=np.uint8)
         self.votes = np.zeros((0, 0, 0), dtype=np.uint8)
         self.frames_integrated = 0
+        self._last_camera_m: np.ndarray | None = None
 
     @property
     def shape(self) -> tuple[int, int, int]:
@@ -68,6 +73,8 @@ class VoxelMap:
         t = frame.T_map_optical[:3, 3].astype(np.float32)
         surf_ijk, surf_rows, surf_cols = self._surface_voxels(frame, R, t)
         free_ijk = self._free_voxels(frame, R, t)
+        traversed = self._traversed_voxels(t)
+        free_ijk = [np.concatenate([f, v]) for f, v in zip(free_ijk, traversed)]
         camera_ijk = [np.floor(t[axis : axis + 1] / cfg.voxel_size_m).astype(np.int32) for axis in range(3)]
         self._ensure_contains([surf_ijk, free_ijk, camera_ijk])
         flat_lo = self.logodds.reshape(-1)
@@ -126,6 +133,25 @@ class VoxelMap:
         directions = ((rays / norms[:, None]) @ R.T).astype(np.float32)
         origin = t / np.float32(cfg.voxel_size_m)
         return [np.floor(directions[:, axis][ray_of_sample] * step + origin[axis]).astype(np.int32) for axis in range(3)]
+
+    def _traversed_voxels(self, camera_m: np.ndarray) -> list[np.ndarray]:
+        """Voxel indices (per axis) of the column swept by the camera since the last frame; a step
+        longer than _MAX_SWEEP_M is not swept (frames were dropped, the path between is unknown)."""
+        cfg = self.config
+        last, self._last_camera_m = self._last_camera_m, camera_m.astype(np.float64)
+        if cfg.traversed_radius_m <= 0 or cfg.traversed_depth_m <= 0:
+            return [np.zeros(0, dtype=np.int32)] * 3
+        start = last if last is not None and np.linalg.norm(camera_m - last) <= _MAX_SWEEP_M else camera_m
+        steps = max(int(np.ceil(np.linalg.norm(camera_m - start) / cfg.voxel_size_m)), 1)
+        path = start + np.linspace(0.0, 1.0, steps + 1)[:, None] * (camera_m - start)
+        centres = np.unique(np.floor(path / cfg.voxel_size_m).astype(np.int32), axis=0)
+        r = int(np.ceil(cfg.traversed_radius_m / cfg.voxel_size_m))
+        di, dj = np.mgrid[-r : r + 1, -r : r + 1]
+        disk = np.hypot(di, dj) * cfg.voxel_size_m <= cfg.traversed_radius_m
+        dk = np.arange(-int(np.ceil(cfg.traversed_depth_m / cfg.voxel_size_m)), 1)
+        offsets = np.stack(np.broadcast_arrays(di[disk][:, None], dj[disk][:, None], dk[None, :]), axis=-1).reshape(-1, 3)
+        keys = np.unique((centres[:, None, :] + offsets[None, :, :]).reshape(-1, 3), axis=0)
+        return [keys[:, axis].astype(np.int32) for axis in range(3)]
 
     def _vote(self, flat: np.ndarray, labels: np.ndarray) -> None:
         ok = self._label_ok[labels.astype(np.int64)]

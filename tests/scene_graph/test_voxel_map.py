@@ -9,6 +9,8 @@ import pytest
 from localnav_ros.scene_graph import Frame, PinholeCamera, SceneGraphConfig, SceneGraphError
 from localnav_ros.scene_graph.voxel_map import NO_LABEL, VoxelMap
 
+from localnav_ros.scene_graph.evaluation import camera_pose
+
 from .conftest import SMALL_CAMERA, wall_frame
 
 
@@ -35,7 +37,7 @@ def test_wall_depth_marks_voxels_at_its_distance():
 
 
 def test_nan_and_too_close_depth_mark_nothing():
-    vmap = VoxelMap(SceneGraphConfig())
+    vmap = VoxelMap(SceneGraphConfig(traversed_radius_m=0.0))  # only what the rays say
     frame = wall_frame(1, 2.0)
     frame.depth_m[:, : SMALL_CAMERA.width // 2] = np.nan
     frame.depth_m[:, SMALL_CAMERA.width // 2 :] = -np.inf
@@ -48,7 +50,7 @@ def test_too_far_depth_carves_free_space_up_to_the_range_limit():
     vmap.integrate(wall_frame(1, np.inf))
     assert np.count_nonzero(vmap.logodds > 0) == 0
     assert 3.8 < vmap.centers_m(np.flatnonzero(vmap.logodds.reshape(-1) < 0))[:, 0].max() <= 4.0
-    no_carving = VoxelMap(SceneGraphConfig(max_range_m=4.0, carve_too_far=False))
+    no_carving = VoxelMap(SceneGraphConfig(max_range_m=4.0, carve_too_far=False, traversed_radius_m=0.0))
     no_carving.integrate(wall_frame(1, np.inf))
     assert np.count_nonzero(no_carving.logodds) == 0
 
@@ -130,3 +132,20 @@ def test_kimera_float_depth_frame_marks_its_near_surfaces_and_ignores_far_ones(r
     rays = np.stack([(u[near] - camera.cx) / camera.fx, (v[near] - camera.cy) / camera.fy, np.ones(near.sum())], axis=1)
     points = (rays * d[near, None]) @ T_body_sensor[:3, :3].T + T_body_sensor[:3, 3]
     assert np.mean([occupied_near(vmap, p) for p in points]) > 0.95
+
+
+def test_the_cameras_own_path_is_carved_free_below_it_but_not_across_a_jump():
+    config = SceneGraphConfig(traversed_radius_m=0.2, traversed_depth_m=0.45)
+    vmap = VoxelMap(config)
+    blind = np.full((SMALL_CAMERA.height, SMALL_CAMERA.width), np.nan, dtype=np.float32)
+    for stamp, x in enumerate((0.0, 0.5, 3.0)):  # 0.5 m is a step, 2.5 m more is a jump
+        vmap.integrate(Frame(stamp, blind, camera_pose(x, 0.0, 0.0, 1.0, 0.0), SMALL_CAMERA))
+
+    def free_at(x, y, z):
+        ijk = np.floor(np.array([x, y, z]) / config.voxel_size_m).astype(int) - vmap.origin
+        return vmap.logodds[tuple(ijk)] < 0
+
+    assert all(free_at(x, 0.0, 0.8) for x in (0.0, 0.25, 0.5, 3.0))   # along the step and at each stop
+    assert free_at(0.25, 0.15, 0.6) and not free_at(0.25, 0.3, 0.8)  # within the radius only
+    assert not free_at(0.25, 0.0, 0.5)                                # not deeper than traversed_depth_m
+    assert not free_at(1.5, 0.0, 0.8)                                 # the jump is not swept
