@@ -4,17 +4,19 @@ Thin: declares parameters (every SceneGraphConfig field, topic and frame names w
 v5.1 defaults), decodes messages, feeds localnav_ros.scene_graph.FrameAssembler and
 SceneGraphBuilder, and publishes hydra_msgs/DsgUpdate (Spark-DSG binary, as Hydra does) plus a
 visualization_msgs/MarkerArray at rate_hz. The colour image is not needed: labels come from the
-segmenter on /localnav/semantics.
+segmenter on /localnav/semantics. An image that does not convert (a wrong encoding, a short
+buffer) is logged and counted in `rejected`, never raised.
 """
 
 from __future__ import annotations
 
 import math
+from collections import Counter
 from dataclasses import fields
 
 import numpy as np
 
-from localnav_ros.msgs import depth_to_metres, header, image_to_numpy, make, pose_msg_to_matrix, stamp_to_ns
+from localnav_ros.msgs import MsgError, depth_to_metres, header, image_to_numpy, make, pose_msg_to_matrix, stamp_to_ns
 from localnav_ros.runtime import LATCHED_QOS, SENSOR_QOS, Node, run_node
 from localnav_ros.scene_graph import (
     FrameAssembler,
@@ -29,6 +31,9 @@ from localnav_ros.scene_graph import (
     to_marker_array,
 )
 from localnav_ros.scene_graph.labelspace import DEFAULT_LABELSPACE
+
+LABEL_ENCODINGS = ("mono16", "16UC1", "mono8", "8UC1")
+"""Category images are one integer label per pixel; anything else is rejected at the edge."""
 
 
 class SceneGraphBuilderNode(Node):
@@ -56,6 +61,7 @@ class SceneGraphBuilderNode(Node):
         self.static: dict[str, tuple[str, np.ndarray]] = {}
         self.sequence = 0
         self.errors = 0
+        self.rejected: Counter[str] = Counter()
         p = self.declare_parameter
         self.create_subscription("sensor_msgs/msg/Image", p("depth_topic", "zed/zed_node/depth/depth_registered"),
                                  self.on_depth, SENSOR_QOS)
@@ -83,8 +89,20 @@ class SceneGraphBuilderNode(Node):
     def on_odom(self, msg) -> None:  # noqa: ANN001 - nav_msgs/Odometry (pose of child_frame_id in odom)
         self.frames.add_pose(stamp_to_ns(msg.header.stamp), pose_msg_to_matrix(msg.pose.pose))
 
+    def _reject(self, reason: str, error: object) -> None:
+        self.rejected[reason] += 1
+        self.get_logger().warning(f"{reason} ({self.rejected[reason]} so far): {error}")
+
     def on_semantics(self, msg) -> None:  # noqa: ANN001 - sensor_msgs/Image mono16 category image
-        self.frames.add_labels(stamp_to_ns(msg.header.stamp), image_to_numpy(msg))
+        if msg.encoding not in LABEL_ENCODINGS:
+            self._reject("bad_labels", f"label image encoding {msg.encoding!r} is not one of {LABEL_ENCODINGS}")
+            return
+        try:
+            labels = image_to_numpy(msg)
+        except MsgError as error:
+            self._reject("bad_labels", error)
+            return
+        self.frames.add_labels(stamp_to_ns(msg.header.stamp), labels)
         self._integrate_ready()
 
     def on_depth(self, msg) -> None:  # noqa: ANN001 - sensor_msgs/Image 32FC1 metres or 16UC1 millimetres
@@ -94,7 +112,11 @@ class SceneGraphBuilderNode(Node):
             self.get_logger().warning(
                 f"no static transform {self.base_frame} -> {self.optical_frame} yet: waiting for /tf_static", once=True)
         # 32FC1 keeps +inf (too far), which carves free space up to max_range_m.
-        depth_m = image_to_numpy(msg).astype(np.float32) if msg.encoding == "32FC1" else depth_to_metres(msg)
+        try:
+            depth_m = image_to_numpy(msg).astype(np.float32) if msg.encoding == "32FC1" else depth_to_metres(msg)
+        except MsgError as error:
+            self._reject("bad_depth", error)
+            return
         self.frames.add_depth(stamp_to_ns(msg.header.stamp), depth_m)
         self._integrate_ready()
 

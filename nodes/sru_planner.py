@@ -12,7 +12,7 @@ from pathlib import Path
 
 import numpy as np
 
-from localnav_ros.msgs import depth_to_metres, header, image_to_numpy, make, pose_msg_to_matrix, stamp_to_ns
+from localnav_ros.msgs import MsgError, depth_to_metres, header, image_to_numpy, make, pose_msg_to_matrix, stamp_to_ns
 from localnav_ros.navigation.safety import PLATFORM_LIMITS, SafetyConfig
 from localnav_ros.navigation.sru_controller import ControllerConfig, PlannerController
 from localnav_ros.navigation.sru_model import DEFAULT_WEIGHTS, SruPlanner
@@ -48,6 +48,7 @@ class SruPlannerNode(Node):
         self.base_frame = self.declare_parameter("base_frame", "base_link")
         self.controller = PlannerController(config, SruPlanner.load(Path(weights) if weights else DEFAULT_WEIGHTS))
         self.dropped_goals = 0
+        self.dropped_depth = 0
         self.cmd_pub = self.create_publisher("geometry_msgs/msg/TwistStamped",
                                              self.declare_parameter("cmd_vel_topic", "cmd_vel"), 10)
         self.status_pub = self.create_publisher("localnav_msgs/msg/PlannerStatus",
@@ -68,7 +69,12 @@ class SruPlannerNode(Node):
 
     def on_depth(self, msg) -> None:  # noqa: ANN001 - sensor_msgs/Image
         # 32FC1 keeps the ZED's -inf (too close), which the safety layer treats as an obstacle.
-        depth_m = image_to_numpy(msg).astype(np.float32) if msg.encoding == "32FC1" else depth_to_metres(msg)
+        try:
+            depth_m = image_to_numpy(msg).astype(np.float32) if msg.encoding == "32FC1" else depth_to_metres(msg)
+        except MsgError as error:  # not depth at all: counted; depth goes stale and the robot stops
+            self.dropped_depth += 1
+            self.get_logger().warning(f"dropped depth image ({self.dropped_depth} so far): {error}")
+            return
         self.controller.on_depth(depth_m, self._now_ns())
 
     def on_odom(self, msg) -> None:  # noqa: ANN001 - nav_msgs/Odometry (twist in the child frame)

@@ -4,7 +4,8 @@ Recorded bags keep images compressed, as `image_transport` publishes them on `<t
 (jpeg or png) and `<topic>/compressedDepth`. compressedDepth follows
 compressed_depth_image_transport: a 12-byte header (int32 format, float32 depthParam[2]) before
 the PNG; 32FC1 depth is stored as quantised inverse depth, v = A / z + B with
-A = q (q + 1), B = 1 - A / z_max (0 = no depth), and 16UC1 depth as it is.
+A = q (q + 1), B = 1 - A / z_max (0 = no depth; saturated at 65535, about 15 cm), and 16UC1
+depth as it is.
 """
 
 from __future__ import annotations
@@ -52,7 +53,9 @@ def compress_depth(image_msg: Any) -> Any:
         b = 1.0 - a / DEPTH_MAX_M
         valid = np.isfinite(depth) & (depth > 0) & (depth < DEPTH_MAX_M)
         coded = np.zeros(depth.shape, np.uint16)
-        coded[valid] = (a / depth[valid] + b).astype(np.uint16)
+        # Saturate as compressed_depth_image_transport does: nearer than a / (65535 - b) (15 cm)
+        # comes back at that distance instead of wrapping around to a far one.
+        coded[valid] = np.minimum(a / depth[valid] + b, 65535.0).astype(np.uint16)
         params = (a, b)
     elif image_msg.encoding in ("16UC1", "mono16"):
         coded, params = depth, (0.0, 0.0)

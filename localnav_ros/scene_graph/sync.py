@@ -45,6 +45,11 @@ class FrameAssembler:
             return
         self._put(self._depth, stamp_ns, (depth_m, self.camera, self.T_base_optical))
 
+    @property
+    def pending(self) -> int:
+        """Depth images waiting for their labels or pose (not yet integrated, not dropped)."""
+        return len(self._depth)
+
     def pop_ready(self) -> list[Frame]:
         """Frames now complete, oldest first; stale ones without a pose are dropped."""
         if not self._depth:
