@@ -56,11 +56,13 @@ def scenario(name: str, path: Path = SCENARIO_FILE) -> Scenario:
     return scenarios[name]
 
 
-def episode_tasks(split: str, n_episodes: int, seed: int) -> list[tuple[Home, SequentialTask]]:
+def episode_tasks(
+    split: str, n_episodes: int, seed: int, episodes_per_home: int = 10
+) -> list[tuple[Home, SequentialTask]]:
     """An ObjectNav episode set as one-goal tasks, homes generated once each."""
     homes: dict[int, Home] = {}
     tasks = []
-    for episode in episode_set(split, n_episodes, seed):
+    for episode in episode_set(split, n_episodes, seed, episodes_per_home):
         if episode.home_seed not in homes:
             homes[episode.home_seed] = generate_home(episode.home_seed, two_floors=episode.two_floors)
         home = homes[episode.home_seed]

@@ -1,8 +1,9 @@
 """`localnav train traces|sft|rl|export|quantize`: the training pipeline's stages.
 
 Each verb reads a YAML config from config/training/ (fields override by name), runs one
-stage of localnav_ros.training and writes into --out with provenance. `traces` needs the
-closed-loop runner to capture teacher decisions, which is not built yet: it says so and fails.
+stage of localnav_ros.training and writes into --out with provenance. `traces` has no YAML:
+it runs privileged closed-loop episodes of a split with the chosen decider and keeps the
+successful ones' decisions (localnav_ros.training.traces).
 """
 
 from __future__ import annotations
@@ -15,6 +16,7 @@ import sys
 from pathlib import Path
 from typing import Any
 
+from localnav_ros.decider.factory import BACKEND_FACTORIES
 from localnav_ros.training.errors import TrainingError
 
 __all__ = ["add_parser", "main", "run"]
@@ -35,8 +37,15 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
 
     traces = verbs.add_parser("traces", help="teacher traces from privileged closed-loop episodes")
     traces.add_argument("--episodes", type=int, default=100)
+    traces.add_argument("--split", choices=("train", "val", "test"), default="train")
     traces.add_argument("--seed", type=int, default=0)
-    traces.add_argument("--decider", default="teacher")
+    traces.add_argument("--episodes-per-home", type=int, default=10, help="fewer gives more homes per episode count")
+    traces.add_argument("--decider", choices=sorted(BACKEND_FACTORIES), default="teacher")
+    traces.add_argument(
+        "--decider-param", action="append", default=[], metavar="KEY=VALUE",
+        help="a vlm_decider parameter (YAML value), e.g. openai.base_url=http://127.0.0.1:8080/v1; repeat",
+    )
+    traces.add_argument("--max-leg-s", type=float, default=400.0, help="sim seconds one episode may take")
     traces.add_argument("--out", type=Path, required=True)
 
     sft = verbs.add_parser("sft", help="LoRA SFT on a trace folder")
@@ -125,14 +134,35 @@ def run(args: argparse.Namespace) -> int:
         return 1
 
 
+def parse_decider_params(pairs: list[str]) -> dict[str, Any]:
+    """['a.b=1', 'c=x'] -> {'a.b': 1, 'c': 'x'}, values read as YAML so numbers stay numbers.
+
+    Raises:
+        TrainingError: for a pair without '='.
+    """
+    import yaml
+
+    bad = [p for p in pairs if "=" not in p]
+    if bad:
+        raise TrainingError(f"--decider-param {bad} lack '='; write KEY=VALUE, e.g. openai.model=gpt-4o-mini")
+    return {key.strip(): yaml.safe_load(value) for key, value in (p.split("=", 1) for p in pairs)}
+
+
 def run_traces(args: argparse.Namespace, cache_dir: Path) -> int:
-    """Not available yet: trace capture from the closed-loop runner is not built."""
-    raise TrainingError(
-        "`localnav train traces` needs the closed-loop runner to record each teacher decision (prompt text, "
-        "set-of-marks image, response, episode outcome) in privileged mode; that capture is not built yet. Until "
-        "then write traces with localnav_ros.training.write_traces, or pass a public objectnav SFT set to "
-        "`localnav train sft --traces FILE --column-map ...`"
+    """`train traces`."""
+    from localnav_ros.training import collect_traces
+
+    manifest = collect_traces(
+        args.split, args.episodes, args.seed, args.decider, args.out, episodes_per_home=args.episodes_per_home,
+        decider_parameters=parse_decider_params(args.decider_param), max_leg_s=args.max_leg_s,
     )
+    print(f"traces: {args.out}")
+    print(
+        f"episodes {manifest.episodes_run}  SR {manifest.success_rate:.2f}  decisions kept {manifest.decisions_kept}  "
+        f"homes {len(manifest.home_seeds)}  s/episode {manifest.wall_seconds / manifest.episodes_run:.1f}  "
+        f"dropped {manifest.dropped}",
+    )
+    return 0
 
 
 def run_sft_verb(args: argparse.Namespace, cache_dir: Path) -> int:

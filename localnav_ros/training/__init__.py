@@ -63,10 +63,12 @@ from localnav_ros.training.rewards import (
 )
 from localnav_ros.training.sft import SftResult, build_sft_trainer, lora_config, run_sft
 from localnav_ros.training.stages import ExportResult, chat_prompts, export_stage, quantize_stage, rl_stage, sft_stage
+from localnav_ros.training.traces import MANIFEST_FILE, TraceManifest, TraceTap, collect_traces
 
 __all__ = [
     "CHECKPOINT_META",
     "EMBEDDED_MODEL",
+    "MANIFEST_FILE",
     "QUANT_TYPES",
     "TRACES_FILE",
     "BranchingEnv",
@@ -87,7 +89,9 @@ __all__ = [
     "SftConfig",
     "SftResult",
     "StepOutcome",
+    "TraceManifest",
     "TraceRecord",
+    "TraceTap",
     "TrainingError",
     "ablation_table",
     "aggregate",
@@ -95,6 +99,7 @@ __all__ = [
     "build_policy",
     "build_sft_trainer",
     "chat_prompts",
+    "collect_traces",
     "config_from_dict",
     "config_from_yaml",
     "config_to_dict",

@@ -4,15 +4,20 @@ Format (one folder; `datasets` reads it with `load_dataset("json", data_files=..
 
     traces/
       traces.jsonl      one JSON object per decision, fields below
-      images/           set-of-marks PNGs, named by image_path (relative to the folder)
-      manifest.json     optional: how the traces were made (backend, seeds, revision)
+      images/           set-of-marks PNGs, named by image_path / panorama_path (relative to the folder)
+      manifest.json     optional: how the traces were made (backend, seeds, revision; see traces)
 
 Fields of a record (`TraceRecord`):
     episode_id (str), home_id (str), split ("train" | "val" | "test": the simulator split
     the home came from), step (int, decision index within the episode), goal (str),
     prompt_text (str), response_text (str), image_path (str, relative, "" if none),
     valid_object_ids (list[int]), valid_room_ids (list[int]),
-    outcome ("success" | "failure": the episode's result; SFT keeps only successes).
+    outcome ("success" | "failure": the episode's result; SFT keeps only successes),
+    panorama_path (str, relative, "" if the prompt had no look-around panorama).
+
+prompt_text is the composer's Prompt.text unchanged: every backend sends it as the one user
+turn (decider.messages.build_messages), so SFT formats it with the model's own chat template
+exactly as llama.cpp does at deployment (see to_chat_examples).
 
 Train and validation are split by home, never by step: every decision of a home goes to one
 side, so validation measures generalisation to unseen homes, as the paper's held-out homes
@@ -65,6 +70,7 @@ class TraceRecord:
     valid_object_ids: list[int] = field(default_factory=list)
     valid_room_ids: list[int] = field(default_factory=list)
     outcome: str = "success"
+    panorama_path: str = ""
 
 
 DEFAULTS: dict[str, Any] = {
@@ -77,6 +83,7 @@ DEFAULTS: dict[str, Any] = {
     "valid_object_ids": [],
     "valid_room_ids": [],
     "outcome": "success",
+    "panorama_path": "",
 }
 
 
@@ -96,11 +103,12 @@ def write_traces(records: Iterable[TraceRecord], folder: str | Path) -> Path:
                 raise TrainingError(
                     f"record {record.episode_id}/{record.step}: outcome {record.outcome!r} not in {OUTCOMES}",
                 )
-            if record.image_path and not (folder / record.image_path).is_file():
-                raise TrainingError(
-                    f"record {record.episode_id}/{record.step}: image {folder / record.image_path} is missing; "
-                    f"write the set-of-marks PNG under {folder / IMAGES_DIR} first"
-                )
+            for image in (record.image_path, record.panorama_path):
+                if image and not (folder / image).is_file():
+                    raise TrainingError(
+                        f"record {record.episode_id}/{record.step}: image {folder / image} is missing; "
+                        f"write the set-of-marks PNG under {folder / IMAGES_DIR} first"
+                    )
             stream.write(json.dumps(asdict(record), sort_keys=True) + "\n")
             count += 1
     logger.info("wrote %d trace records to %s", count, path)
@@ -158,8 +166,9 @@ def load_traces(
             out["episode_id"] = out["home_id"]
         if not row.get("prompt_text") or not row.get("response_text"):
             raise TrainingError(f"{path} row {index} has an empty prompt_text or response_text")
-        image = str(out["image_path"])
-        out["image_path"] = str((base_dir / image).resolve()) if image else ""
+        for name in ("image_path", "panorama_path"):
+            image = str(out[name])
+            out[name] = str((base_dir / image).resolve()) if image else ""
         out["step"] = int(out["step"])
         out["valid_object_ids"] = [int(v) for v in out["valid_object_ids"]]
         out["valid_room_ids"] = [int(v) for v in out["valid_room_ids"]]
@@ -208,16 +217,21 @@ def split_by_home(dataset: Any, validation_fraction: float = 0.1, seed: int = 0)
 def to_chat_examples(dataset: Any, with_images: bool = False) -> Any:
     """Records as TRL's conversational prompt-completion rows (loss falls on the completion).
 
-    With images, the user turn holds an image part and the row an "images" list decoded to
-    PIL images (a datasets Image feature), the form TRL's SFTTrainer feeds to a processor.
+    The rows mirror what the decider backends send (decider.messages.build_messages): one
+    user turn, no system turn of our own, so the tokenizer's chat template adds whatever
+    default the model's template adds, as llama.cpp's formatter does with the same template.
+    With images, the user turn holds the images first (set-of-marks frame, then the panorama
+    when there was one), then the text, and the row an "images" list decoded to PIL images
+    (a datasets Image feature), the form TRL's SFTTrainer feeds to a processor.
     """
     from datasets import Image, Sequence
 
     def convert(row: dict[str, Any]) -> dict[str, Any]:
+        images = [path for path in (row["image_path"], row["panorama_path"]) if path]
         if with_images:
-            if not row["image_path"]:
+            if not images:
                 raise TrainingError(f"record {row['episode_id']}/{row['step']} has no image but vision training is on")
-            content: Any = [{"type": "image"}, {"type": "text", "text": row["prompt_text"]}]
+            content: Any = [{"type": "image"} for _ in images] + [{"type": "text", "text": row["prompt_text"]}]
         else:
             content = row["prompt_text"]
         out: dict[str, Any] = {
@@ -225,7 +239,7 @@ def to_chat_examples(dataset: Any, with_images: bool = False) -> Any:
             "completion": [{"role": "assistant", "content": row["response_text"]}],
         }
         if with_images:
-            out["images"] = [row["image_path"]]
+            out["images"] = images
         return out
 
     examples = dataset.map(convert, remove_columns=dataset.column_names)

@@ -1,4 +1,4 @@
-"""`localnav train ...`: verbs parse, traces says what it needs, bad input fails with a message."""
+"""`localnav train ...`: verbs parse, bad input fails with a message."""
 
 import argparse
 
@@ -14,9 +14,17 @@ def parse(argv):
     return parser.parse_args(["train", *argv])
 
 
-def test_traces_fails_saying_it_needs_the_closed_loop_runner(tmp_path, capsys):
-    assert train.run(parse(["traces", "--out", str(tmp_path)])) == 1
-    assert "needs the closed-loop runner" in capsys.readouterr().err
+def test_traces_with_no_episodes_or_a_bad_decider_param_fails_with_the_remedy(tmp_path, capsys):
+    assert train.run(parse(["traces", "--episodes", "0", "--out", str(tmp_path)])) == 1
+    assert "at least one episode" in capsys.readouterr().err
+    assert train.run(parse(["traces", "--decider-param", "openai.model", "--out", str(tmp_path)])) == 1
+    assert "write KEY=VALUE" in capsys.readouterr().err
+
+
+def test_decider_params_keep_yaml_types():
+    assert train.parse_decider_params(["openai.base_url=http://h:8080/v1", "sampling.temperature=0.2"]) == {
+        "openai.base_url": "http://h:8080/v1", "sampling.temperature": 0.2,
+    }
 
 
 def test_sft_on_a_missing_trace_folder_fails_with_the_remedy(tmp_path, capsys):
