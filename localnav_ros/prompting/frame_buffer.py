@@ -13,7 +13,7 @@ from __future__ import annotations
 import bisect
 import logging
 from collections import Counter, deque
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import cv2
 import numpy as np
@@ -85,10 +85,23 @@ class FrameBuffer:
                 self._pending.append((rgb_stamp_ns, rgb, K))
 
     def add_depth(self, stamp_ns: int, depth_m: np.ndarray) -> None:
-        """Record a depth image (metres, NaN unknown), stored at half the prompt image's size."""
+        """Record a depth image (metres, NaN unknown), stored at half the prompt image's size.
+
+        Frames already paired without depth within max_depth_gap_s get it: the camera publishes
+        rgb and depth of one stamp in either order, and marks need depth to hide occluded objects.
+        """
         half = (self.config.width_px // 2, self.config.height_px // 2)
         small = cv2.resize(np.asarray(depth_m, dtype=np.float32), half, interpolation=cv2.INTER_NEAREST)
         self._insert(self._depths, stamp_ns, small)
+        gap_ns = int(self.config.max_depth_gap_s * 1e9)
+
+        def filled(frame: CameraFrame) -> CameraFrame:
+            late = frame.depth_m is None and abs(frame.stamp_ns - stamp_ns) <= gap_ns
+            return replace(frame, depth_m=small) if late else frame
+
+        self._frames = deque(filled(f) for f in self._frames)
+        if self._latest is not None:
+            self._latest = filled(self._latest)
 
     def add_rgb(self, stamp_ns: int, rgb: np.ndarray, K: np.ndarray) -> bool:
         """Pair an RGB image (H, W, 3 RGB, intrinsics K) with pose and depth; False if not (yet) paired.

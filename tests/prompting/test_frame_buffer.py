@@ -65,3 +65,14 @@ def test_history_is_thinned_and_the_window_selects_by_stamp() -> None:
     assert stamps[0] >= buffer.latest().stamp_ns - 3000 * MS
     assert [f.stamp_ns for f in buffer.between(2000 * MS, 3000 * MS)] == [s for s in stamps if 2000 * MS <= s <= 3000 * MS]
     assert buffer.latest().stamp_ns == 59 * 1000 * MS // 15
+
+
+def test_depth_that_arrives_after_its_rgb_image_fills_the_paired_frame() -> None:
+    buffer = FrameBuffer(FrameBufferConfig(keep_rate_hz=10.0))
+    buffer.add_pose(0, camera_at((0.0, 0.0, 1.0), 0.0))
+    assert buffer.add_rgb(0, rgb(), K_640) and buffer.latest().depth_m is None
+    buffer.add_depth(500 * MS, np.full((360, 640), 2.0, dtype=np.float32))  # another frame's depth
+    assert buffer.latest().depth_m is None
+    buffer.add_depth(20 * MS, np.full((360, 640), 3.0, dtype=np.float32))
+    assert buffer.latest().depth_m.shape == (180, 320) and float(buffer.latest().depth_m[0, 0]) == 3.0
+    assert buffer.between(0, 0)[0].depth_m is not None
