@@ -99,7 +99,11 @@ class FrameBuffer:
             late = frame.depth_m is None and abs(frame.stamp_ns - stamp_ns) <= gap_ns
             return replace(frame, depth_m=small) if late else frame
 
-        self._frames = deque(filled(f) for f in self._frames)
+        # Frames are in stamp order: only the newest can lie within the gap.
+        for index in range(len(self._frames) - 1, -1, -1):
+            if self._frames[index].stamp_ns < stamp_ns - gap_ns:
+                break
+            self._frames[index] = filled(self._frames[index])
         if self._latest is not None:
             self._latest = filled(self._latest)
 

@@ -32,6 +32,16 @@ _MAX_SWEEP_M = 1.0
 """Camera steps up to this long between integrated frames are swept as traversed free space."""
 
 
+def _column_offsets(config: SceneGraphConfig) -> np.ndarray:
+    """(N, 3) voxel offsets of the column carved around the camera: a disk of traversed_radius_m,
+    from traversed_depth_m below the camera up to it."""
+    r = int(np.ceil(config.traversed_radius_m / config.voxel_size_m))
+    di, dj = np.mgrid[-r : r + 1, -r : r + 1]
+    disk = np.hypot(di, dj) * config.voxel_size_m <= config.traversed_radius_m
+    dk = np.arange(-int(np.ceil(config.traversed_depth_m / config.voxel_size_m)), 1)
+    return np.stack(np.broadcast_arrays(di[disk][:, None], dj[disk][:, None], dk[None, :]), axis=-1).reshape(-1, 3)
+
+
 class VoxelMap:
     """The fused voxel map; `integrate` adds one frame, the arrays are read by the extractors."""
 
@@ -41,6 +51,7 @@ class VoxelMap:
         self._label_ok[NO_LABEL:] = False
         for label in invalid_labels:
             self._label_ok[int(label)] = False
+        self._body_offsets = _column_offsets(config)
         self.reset()
 
     def reset(self) -> None:
@@ -145,12 +156,7 @@ class VoxelMap:
         steps = max(int(np.ceil(np.linalg.norm(camera_m - start) / cfg.voxel_size_m)), 1)
         path = start + np.linspace(0.0, 1.0, steps + 1)[:, None] * (camera_m - start)
         centres = np.unique(np.floor(path / cfg.voxel_size_m).astype(np.int32), axis=0)
-        r = int(np.ceil(cfg.traversed_radius_m / cfg.voxel_size_m))
-        di, dj = np.mgrid[-r : r + 1, -r : r + 1]
-        disk = np.hypot(di, dj) * cfg.voxel_size_m <= cfg.traversed_radius_m
-        dk = np.arange(-int(np.ceil(cfg.traversed_depth_m / cfg.voxel_size_m)), 1)
-        offsets = np.stack(np.broadcast_arrays(di[disk][:, None], dj[disk][:, None], dk[None, :]), axis=-1).reshape(-1, 3)
-        keys = np.unique((centres[:, None, :] + offsets[None, :, :]).reshape(-1, 3), axis=0)
+        keys = np.unique((centres[:, None, :] + self._body_offsets[None, :, :]).reshape(-1, 3), axis=0)
         return [keys[:, axis].astype(np.int32) for axis in range(3)]
 
     def _vote(self, flat: np.ndarray, labels: np.ndarray) -> None:
