@@ -26,6 +26,9 @@ from localnav_ros.sim.navgrid import NavGrid
 from localnav_ros.sim.render import Renderer
 
 NS = 1_000_000_000
+# The simulated base's footprint radius: the grid that judges collisions is inflated by it, and the
+# safety layer's corridor is as wide, so the layer stops before every move the grid would block.
+ROBOT_RADIUS_M = 0.25
 
 
 @dataclass(frozen=True)
@@ -40,8 +43,10 @@ class PointGoalEpisode:
 
 
 def _sim_controller() -> ControllerConfig:
-    """The node's defaults, with the obstacle check measured from the sim camera's mount."""
-    return ControllerConfig(safety=SafetyConfig(camera_forward_offset_m=QuadrupedConfig().camera_forward_m))
+    """The node's defaults, with the obstacle check measured from the sim camera's mount over the
+    sim base's width."""
+    return ControllerConfig(safety=SafetyConfig(camera_forward_offset_m=QuadrupedConfig().camera_forward_m,
+                                                robot_half_width_m=ROBOT_RADIUS_M))
 
 
 @dataclass(frozen=True)
@@ -87,7 +92,7 @@ class SimWorld:
                                            k.fx * render_scale, k.fy * render_scale,
                                            k.cx * render_scale, k.cy * render_scale)
         self.home = generate_home(home_seed)
-        self.navgrid = NavGrid.from_home(self.home)
+        self.navgrid = NavGrid.from_home(self.home, robot_radius_m=ROBOT_RADIUS_M)
         self.planning_grids = tuple(NavGrid.from_home(self.home, robot_radius_m=r) for r in planning_radii_m)
         self.renderer = Renderer(self.home, self.intrinsics)
 
