@@ -48,13 +48,13 @@ class TrainConfig:
     seed: int = 0
     train_home_seeds: tuple[int, ...] = tuple(range(1000, 1080))
     episodes_per_home: int = 6
-    dagger_betas: tuple[float, ...] = (1.0, 0.5, 0.3, 0.1, 0.0, 0.0)
+    dagger_betas: tuple[float, ...] = (1.0, 0.5, 0.2, 0.0)
     max_steps: int = 150
-    vae_epochs: int = 12
+    vae_epochs: int = 8
     vae_batch: int = 128
     vae_lr: float = 1e-3
     vae_kl_weight: float = 1e-3
-    bc_epochs: tuple[int, ...] = (20, 4, 4, 4, 4, 4)
+    bc_epochs: tuple[int, ...] = (20, 4, 4, 4)
     bc_batch: int = 32
     bc_lr: float = 1e-3
     # Noise on the velocity and last-command entries of the state while cloning: expert commands
