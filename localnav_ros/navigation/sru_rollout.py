@@ -55,6 +55,10 @@ class RolloutConfig:
 
     control_hz: float = 5.0
     max_steps: int = 150
+    # End (as a failure) after this many consecutive blocked moves; None runs to max_steps. Training
+    # rollouts use it so that a policy pinned against a wall adds a few recovery labels, not a
+    # hundred copies of one state.
+    max_blocked_steps: int | None = None
     agent: QuadrupedConfig = field(default_factory=QuadrupedConfig)
     controller: ControllerConfig = field(default_factory=_sim_controller)
 
@@ -132,7 +136,7 @@ def run_episode(world: SimWorld, episode: PointGoalEpisode, source: CommandSourc
     controller = PlannerController(config.controller, source)
     agent = QuadrupedAgent([world.navgrid], BodyPose(*episode.start_xy, episode.start_yaw_rad), config.agent)
     dt_ns = int(round(NS / config.control_hz))
-    steps, success = 0, False
+    steps, success, blocked = 0, False, 0
     for step in range(config.max_steps):
         now_ns = (step + 1) * dt_ns
         vx, vy, wz = agent.velocity
@@ -148,5 +152,7 @@ def run_episode(world: SimWorld, episode: PointGoalEpisode, source: CommandSourc
         if out.state is PlannerState.REACHED:
             success = True
             break
-        agent.step(out.command, dt_ns / NS)
+        blocked = 0 if agent.step(out.command, dt_ns / NS) else blocked + 1
+        if config.max_blocked_steps is not None and blocked >= config.max_blocked_steps:
+            break
     return EpisodeResult(episode, success, steps, agent.collisions, agent.path_length_m)

@@ -7,7 +7,12 @@ The recipe, top to bottom (scripts/train_sru.py runs it):
   3. behaviour cloning of the expert labels over whole episodes (the SRU's memory is trained
      through time from the goal's first step);
   4. rounds 1..K: roll out the current policy with the expert acting with probability beta_k,
-     label every visited state with the expert, aggregate, and continue training.
+     label every visited state with the expert, aggregate, and continue training at a lower
+     learning rate;
+  5. after each round's cloning the policy alone drives validation-split episodes (the
+     benchmark's rollout settings); the round with the highest success is the one returned.
+     Cloning loss says little about closed-loop success (a policy one round later can be worse),
+     so the choice is made on driving, in homes neither training nor the benchmark uses.
 Every random draw comes from TrainConfig.seed, and an episode's seed depends only on its home,
 round and index, so one command reproduces the shipped weights (bit-for-bit with the same torch
 build and thread count) whatever the number of rollout workers. Rollouts dominate the wall time
@@ -17,6 +22,7 @@ is what lets the aggregated DAgger set grow to a few hundred thousand steps in m
 
 from __future__ import annotations
 
+import copy
 import logging
 import multiprocessing
 import time
@@ -48,15 +54,19 @@ class TrainConfig:
     seed: int = 0
     train_home_seeds: tuple[int, ...] = tuple(range(1000, 1080))
     episodes_per_home: int = 6
-    dagger_betas: tuple[float, ...] = (1.0, 0.5, 0.2, 0.0)
+    dagger_betas: tuple[float, ...] = (1.0, 0.5, 0.2, 0.0, 0.0)
     max_steps: int = 150
     vae_epochs: int = 8
     vae_batch: int = 128
     vae_lr: float = 1e-3
     vae_kl_weight: float = 1e-3
-    bc_epochs: tuple[int, ...] = (20, 4, 4, 4)
+    bc_epochs: tuple[int, ...] = (20, 4, 4, 4, 4)
     bc_batch: int = 32
     bc_lr: float = 1e-3
+    bc_lr_decay: float = 0.5  # learning rate of round k: bc_lr * bc_lr_decay**k
+    max_blocked_steps: int = 10  # training rollouts end after 2 s pinned against an obstacle
+    val_home_seeds: tuple[int, ...] = tuple(range(100_000, 100_010))  # the sim validation split
+    val_episodes_per_home: int = 3
     # Noise on the velocity and last-command entries of the state while cloning: expert commands
     # change slowly, so without it the policy learns to repeat its last command (the copycat
     # problem of behaviour cloning) instead of reading depth and goal.
@@ -72,6 +82,7 @@ class TrainConfig:
         d = asdict(self)
         d["policy"] = self.policy.to_dict()
         d["train_home_seeds"] = list(self.train_home_seeds)
+        d["val_home_seeds"] = list(self.val_home_seeds)
         d["dagger_betas"] = list(self.dagger_betas)
         d["bc_epochs"] = list(self.bc_epochs)
         return d
@@ -79,11 +90,14 @@ class TrainConfig:
 
 @dataclass(frozen=True)
 class TrainResult:
-    """The trained policy, the gradient steps taken, per-round rollout success and the rows trained on."""
+    """The chosen policy and the gradient steps that made it, per-round rollout and validation success,
+    the round chosen and the rows trained on by the end."""
 
     policy: SruPolicy
     steps: int
     round_success: tuple[float, ...]
+    val_success: tuple[float, ...]
+    best_round: int
     frames: int
 
 
@@ -132,6 +146,25 @@ def collect(pool: Executor, config: TrainConfig, rollout: RolloutConfig, policy:
         trajectories += home_trajectories
         successes += home_successes
     return trajectories, float(np.mean(successes))
+
+
+def _validate_home(home_seed: int, config: TrainConfig, rollout: RolloutConfig, policy_state: dict) -> list[bool]:
+    """Successes of the policy alone in one validation home (runs in a worker process)."""
+    torch.set_num_threads(config.torch_threads)
+    policy = SruPolicy(config.policy)
+    policy.load_state_dict(policy_state)
+    planner = SruPlanner(policy, warmup_steps=0)
+    world = SimWorld(home_seed)
+    return [run_episode(world, episode, planner, rollout).success
+            for episode in sample_episodes(world, config.val_episodes_per_home, seed=home_seed)]
+
+
+def validate(pool: Executor, config: TrainConfig, policy: SruPolicy) -> float:
+    """Success rate of the policy over the validation episodes, with the benchmark's rollout settings."""
+    state = {k: v.detach().clone() for k, v in policy.state_dict().items()}
+    n = len(config.val_home_seeds)
+    results = pool.map(_validate_home, config.val_home_seeds, [config] * n, [RolloutConfig()] * n, [state] * n)
+    return float(np.mean([s for home in results for s in home]))
 
 
 def train_vae(frames: np.ndarray, config: TrainConfig, generator: torch.Generator) -> DepthVae:
@@ -198,9 +231,9 @@ def train_bc(policy: SruPolicy, data: list[Rows], epochs: int, config: TrainConf
     return steps
 
 
-def train(config: TrainConfig, rollout: RolloutConfig | None = None) -> TrainResult:
+def train(config: TrainConfig) -> TrainResult:
     """The whole recipe of the module docstring."""
-    rollout = rollout or RolloutConfig(max_steps=config.max_steps)
+    rollout = RolloutConfig(max_steps=config.max_steps, max_blocked_steps=config.max_blocked_steps)
     torch.manual_seed(config.seed)
     torch.set_num_threads(config.torch_threads)
     generator = torch.Generator().manual_seed(config.seed)
@@ -218,11 +251,22 @@ def train(config: TrainConfig, rollout: RolloutConfig | None = None) -> TrainRes
         optimiser = torch.optim.Adam([p for p in policy.parameters() if p.requires_grad], lr=config.bc_lr)
         data = encode(policy, trajectories)
         steps = train_bc(policy, data, config.bc_epochs[0], config, optimiser, generator)
+        val_success = [validate(pool, config, policy)]
+        best = (val_success[0], 0, copy.deepcopy(policy.state_dict()), steps)
+        logger.info("round 0: validation success %.2f", val_success[0])
         for k, beta in enumerate(config.dagger_betas[1:], start=1):
             new, success = collect(pool, config, rollout, policy, beta, k)
             round_success.append(success)
             data += encode(policy, new)
             logger.info("round %d (beta %.2f): policy-mix success %.2f, %d episodes aggregated, %.1f s",
                         k, beta, success, len(data), time.monotonic() - t0)
+            for group in optimiser.param_groups:
+                group["lr"] = config.bc_lr * config.bc_lr_decay**k
             steps += train_bc(policy, data, config.bc_epochs[k], config, optimiser, generator)
-    return TrainResult(policy, steps, tuple(round_success), sum(len(r.states) for r in data))
+            val_success.append(validate(pool, config, policy))
+            logger.info("round %d: validation success %.2f", k, val_success[-1])
+            if val_success[-1] > best[0]:
+                best = (val_success[-1], k, copy.deepcopy(policy.state_dict()), steps)
+    policy.load_state_dict(best[2])
+    return TrainResult(policy, best[3], tuple(round_success), tuple(val_success), best[1],
+                       sum(len(r.states) for r in data))
