@@ -4,7 +4,9 @@ The scripted teacher decides from the prompt text alone, as a cloud model would,
 the composer's sections: `OBJECTIVE ... closest: <goal>`, `Current Location: R(n)|Unknown`,
 `Objects within 1.0 m: label_O(id), ...`, the `ROOMS (Scene Graph):` block of
 `R(n)[ (label)]: label_O(id), ...` lines and `Unassigned objects: ...`, and the
-`PREVIOUS ACTIONS` lines. Every prompt style (normal, caveman, no-CoT) keeps these markers.
+`PREVIOUS ACTIONS` lines. A colour goal's candidates carry the colour word the composer read from
+the images after their name (`table_O(12) (red)`, `table_O(15) (colour unclear)`). Every prompt
+style (normal, caveman, no-CoT) keeps these markers.
 """
 
 from __future__ import annotations
@@ -18,6 +20,7 @@ _GOAL = re.compile(r"^OBJECTIVE:.*?closest:\s*(.+?)\s*$", re.MULTILINE)
 _LOCATION = re.compile(r"^Current Location:\s*(?:R\((\d+)\)|.*)$", re.MULTILINE)
 _NEARBY = re.compile(r"^Objects within [\d.]+ m:\s*(.*)$", re.MULTILINE)
 _HEADER = re.compile(r"^([A-Z][A-Z ]+[A-Z])(?: \(.*\))?:")
+_OBJECT_COLOUR = re.compile(r"[A-Za-z][A-Za-z0-9_]*_O\((\d+)\) \(([^)]*)\)")
 
 
 @dataclass(frozen=True)
@@ -39,6 +42,7 @@ class PromptView:
     objects: dict[int, ListedObject] = field(default_factory=dict)
     rooms: dict[int, str] = field(default_factory=dict)
     history: tuple[str, ...] = ()
+    colours: dict[int, str] = field(default_factory=dict)
 
     def in_room(self, room_id: int | None) -> list[ListedObject]:
         return [o for o in self.objects.values() if o.room_id == room_id]
@@ -86,4 +90,5 @@ def read_prompt(text: str) -> PromptView:
         objects=objects,
         rooms=rooms,
         history=history,
+        colours={int(i): colour.strip() for i, colour in _OBJECT_COLOUR.findall(text)},
     )

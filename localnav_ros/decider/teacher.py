@@ -6,6 +6,9 @@ object is navigated to when the scene graph lists it, rooms are explored in orde
 they hold the goal (an object-room co-occurrence table: beds in bedrooms, bathtubs near toilets),
 and find_new_rooms() extends the graph when no known room is promising. Goals with a relation
 ("a chair with a person sitting on it") are checked on arrival against the objects within reach.
+Goals with a colour ("a blue table") use the colour words the prompt gives candidates: one seen
+in another colour is ruled out, one seen in the goal's colour goes first, and one whose colour is
+unclear or unseen stays possible and is checked on arrival, when it fills the view.
 The answer is written in the paper's response format with varied, grounded wording.
 """
 
@@ -17,6 +20,7 @@ from dataclasses import dataclass
 
 from localnav_ros.decider.prompt_view import PromptView, read_prompt
 from localnav_ros.decider.types import DecisionInput, DecisionResult, result_from_text, seed_for_request
+from localnav_ros.prompting import NAMED_COLOURS_RGB, goal_colour
 
 # Room type -> objects that reveal it (common sense, independent of the simulator's generator).
 ROOM_CUES: dict[str, tuple[str, ...]] = {
@@ -53,14 +57,22 @@ class TeacherConfig:
 
 @dataclass(frozen=True)
 class GoalSpec:
-    """The goal as labels: the object to reach and the ones that must be next to it."""
+    """The goal as labels: the object to reach, the ones that must be next to it, and its colour."""
 
     target: str
     context: tuple[str, ...]
+    colour: str | None = None
+
+    def pretty(self) -> str:
+        """The goal as the reasoning names it ('blue table', 'chest of drawers')."""
+        name = self.target.replace("_", " ")
+        return f"{self.colour} {name}" if self.colour else name
 
 
 def parse_goal(goal: str, labels: set[str]) -> GoalSpec:
-    """Labels named in a goal text, first one the target ('chair with a person' -> chair, (person,))."""
+    """Labels named in a goal text, first one the target ('chair with a person' -> chair, (person,)),
+    and the colour it names ('a blue table' -> table, colour blue)."""
+    colour = goal_colour(goal)
     text = " " + _ARTICLES.sub(" ", goal.lower()).replace("-", " ") + " "
     found: list[tuple[int, str]] = []
     for label in sorted(labels, key=len, reverse=True):
@@ -73,8 +85,20 @@ def parse_goal(goal: str, labels: set[str]) -> GoalSpec:
     found.sort()
     names = [w.replace(" ", "_") for _, w in found]
     if not names:
-        return GoalSpec(target=text.strip().replace(" ", "_"), context=())
-    return GoalSpec(target=names[0], context=tuple(names[1:]))
+        return GoalSpec(target=text.strip().replace(" ", "_"), context=(), colour=colour)
+    return GoalSpec(target=names[0], context=tuple(names[1:]), colour=colour)
+
+
+def colour_verdict(view: PromptView, object_id: int, colour: str | None) -> str:
+    """Whether the prompt shows an object in the goal's colour: 'match', 'other' (another colour
+    named for it), or 'unknown' (unclear, or not seen well enough for a word). A goal without a
+    colour matches everything."""
+    if colour is None:
+        return "match"
+    word = view.colours.get(object_id)
+    if word == colour:
+        return "match"
+    return "other" if word in NAMED_COLOURS_RGB else "unknown"
 
 
 @dataclass(frozen=True)
@@ -172,7 +196,7 @@ class TeacherBackend:
         goal = parse_goal(view.goal, self._labels | {o.label for o in view.objects.values()})
         past = _read_history(view.history)
         said = _summary(view, past, rng)
-        pretty = goal.target.replace("_", " ")
+        pretty = goal.pretty()
 
         def matches(object_id: int) -> bool:
             listed = view.objects.get(object_id)
@@ -182,27 +206,44 @@ class TeacherBackend:
             near_labels = {view.objects[i].label for i in view.nearby_ids if i in view.objects and i != object_id}
             return all(c in near_labels for c in goal.context)
 
+        def verdict(object_id: int) -> str:
+            return colour_verdict(view, object_id, goal.colour)
+
         # Done only right after navigate() reached it: "within 1 m" in the graph is an estimate, and
         # a spot on its rim can lie outside the real success zone; navigate() walks right up to it.
-        here = [i for i in sorted(view.nearby_ids | past.reached_objects) if matches(i)]
-        fitting = [i for i in here if context_met(i)]
-        if past.just_reached in fitting:
+        # An object reached earlier was checked then and not taken, so it is ruled out now.
+        earlier = past.reached_objects - {past.just_reached}
+        here = [i for i in sorted(view.nearby_ids | past.reached_objects) if matches(i) and i not in earlier]
+        fitting = sorted((i for i in here if context_met(i) and verdict(i) != "other"),
+                         key=lambda i: verdict(i) != "match")
+        elsewhere = [i for i in view.objects
+                     if matches(i) and verdict(i) == "match" and i not in earlier | past.failed_objects]
+        # Right next to it, an unclear colour is as close a look as there will be: take it unless
+        # another candidate is seen in the goal's colour.
+        if past.just_reached in fitting and (verdict(past.just_reached) == "match" or not elsewhere):
             return said, rng.choice(_DONE).format(goal=pretty, id=past.just_reached), "done()"
+        # Not taken on arrival: it is ruled out like those reached before.
+        checked = earlier | ({past.just_reached} if past.just_reached is not None else set())
+        fitting = [i for i in fitting if i not in checked]
         if fitting:
             which = fitting[0]
-            return said, rng.choice(_APPROACH).format(goal=pretty, id=which), f"navigate({which})"
-        # A matching object in reach that lacks the goal's context is seen and ruled out.
+            wording = _APPROACH if verdict(which) == "match" else _CHECK_COLOUR
+            return said, rng.choice(wording).format(goal=pretty, id=which), f"navigate({which})"
+        # A matching object in reach that lacks the goal's context, or shows another colour, is
+        # ruled out.
         seen = past.reached_objects | set(here)
-        rejected = past.failed_objects | {i for i in seen if matches(i) and not context_met(i)}
+        rejected = past.failed_objects | checked | {i for i in seen if matches(i) and not context_met(i)}
+        rejected |= {i for i in view.objects if matches(i) and verdict(i) == "other"}
         candidates = [o for o in view.objects.values() if o.label == goal.target and o.id not in rejected]
         candidates = [o for o in candidates if o.id in inp.valid_object_ids or not inp.valid_object_ids]
         if candidates:
-            def rank(o):  # the goal's context nearby first, then the current room, then by id
+            def rank(o):  # seen in the goal's colour, the goal's context nearby, the current room, by id
                 context_room = sum(1 for c in goal.context if c in {x.label for x in view.in_room(o.room_id)})
-                return (-context_room, o.room_id != view.current_room_id, o.id)
+                return (verdict(o.id) != "match", -context_room, o.room_id != view.current_room_id, o.id)
 
             best = min(candidates, key=rank)
-            return said, rng.choice(_NAVIGATE).format(goal=pretty, id=best.id), f"navigate({best.id})"
+            wording = _NAVIGATE if verdict(best.id) == "match" else _CHECK_COLOUR
+            return said, rng.choice(wording).format(goal=pretty, id=best.id), f"navigate({best.id})"
         valid_rooms = [r for r in view.rooms if (r in inp.valid_room_ids or not inp.valid_room_ids)]
         unexplored = [r for r in valid_rooms if r not in past.explored_rooms | past.failed_rooms]
         # A listed goal that could not be reached: go into its room first, then try again.
@@ -247,6 +288,10 @@ _DONE = (
 _APPROACH = (
     "The {goal} O({id}) is close and fits the goal; stepping right up to it before stopping.",
     "O({id}) is the {goal} I want and it is near; I go next to it.",
+)
+_CHECK_COLOUR = (
+    "O({id}) may be the {goal}: its label fits, but I have not seen its colour clearly; I go and look.",
+    "The colour of O({id}) is not clear yet; going to it to check whether it is the {goal}.",
 )
 _NAVIGATE = (
     "The scene graph lists {goal} O({id}); going to it.",

@@ -5,6 +5,7 @@ a ComposedPrompt. The pieces it uses (prompt_text, set_of_marks, stitch_panorama
 token counters, the FrameBuffer that pairs camera streams for the node) are public for tests, tools and the benchmark.
 """
 
+from localnav_ros.prompting.colours import NAMED_COLOURS_RGB, UNSURE, ColourConfig, goal_colour
 from localnav_ros.prompting.composer import ComposedPrompt, Composer, ComposerConfig, agent_room
 from localnav_ros.prompting.errors import PromptError
 from localnav_ros.prompting.frame_buffer import FrameBuffer, FrameBufferConfig
@@ -17,8 +18,11 @@ from localnav_ros.prompting.tokens import LlamaTokenCounter, TokenCounter, estim
 from localnav_ros.prompting.wording import WORDINGS, PromptStyle, Wording, parse_style
 
 __all__ = [
+    "NAMED_COLOURS_RGB",
+    "UNSURE",
     "WORDINGS",
     "CameraFrame",
+    "ColourConfig",
     "ComposedPrompt",
     "Composer",
     "ComposerConfig",
@@ -44,6 +48,7 @@ __all__ = [
     "agent_room",
     "camera_yaw_rad",
     "estimate_tokens",
+    "goal_colour",
     "object_token",
     "order_views",
     "parse_style",

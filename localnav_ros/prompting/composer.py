@@ -1,8 +1,9 @@
 """The composer facade: scene graph, goal, history and images in, one ComposedPrompt out.
 
-It owns the only state of prompting, the StableIds mapper, so a caller feeds it every graph
-update in order (update_graph) and asks for a prompt when a decision is due (compose). Everything
-else is a pure function of the inputs: the same inputs give byte-identical text and images.
+It owns the state of prompting, the StableIds mapper and the colour votes of a colour goal's
+candidates, so a caller feeds it every graph update in order (update_graph) and asks for a prompt
+when a decision is due (compose). Everything else is a pure function of the inputs: the same
+inputs in the same order give byte-identical text and images.
 """
 
 from __future__ import annotations
@@ -14,11 +15,12 @@ from dataclasses import dataclass, field, replace
 
 import numpy as np
 
+from localnav_ros.prompting.colours import ColourConfig, goal_colour, name_from_counts, object_votes
 from localnav_ros.prompting.history import HistoryEntry
 from localnav_ros.prompting.marks import CameraFrame, Mark, MarksConfig, set_of_marks
 from localnav_ros.prompting.panorama import PanoramaConfig, stitch_panorama
 from localnav_ros.prompting.stable_ids import IdMapping, StableIds, StableIdsConfig
-from localnav_ros.prompting.text import ImageSummary, TextConfig, prompt_text
+from localnav_ros.prompting.text import ImageSummary, TextConfig, matches_goal, prompt_text, text_words
 from localnav_ros.prompting.tokens import TokenCounter, estimate_tokens
 from localnav_ros.prompting.wording import PromptStyle
 from localnav_ros.scene_graph.types import SceneGraph, Vec3
@@ -35,6 +37,7 @@ class ComposerConfig:
         marks: visibility and drawing of the set-of-marks.
         panorama: number and size of the look-around views.
         stable_ids: matching tolerances for stable ids.
+        colours: how the colour words of a colour goal's candidates are named.
         image_width_px: width of the marked camera image.
         image_height_px: height of the marked camera image.
         locate_radius_m: when the graph names no current room (Hydra's do not), the agent is in
@@ -45,6 +48,7 @@ class ComposerConfig:
     marks: MarksConfig = field(default_factory=MarksConfig)
     panorama: PanoramaConfig = field(default_factory=PanoramaConfig)
     stable_ids: StableIdsConfig = field(default_factory=StableIdsConfig)
+    colours: ColourConfig = field(default_factory=ColourConfig)
     image_width_px: int = 640
     image_height_px: int = 360
     locate_radius_m: float = 1.5
@@ -106,10 +110,32 @@ class Composer:
         self.config = config or ComposerConfig()
         self.counter = counter
         self.stable_ids = StableIds(self.config.stable_ids)
+        self.colour_votes: dict[int, np.ndarray] = {}
 
     def reset(self) -> None:
-        """Forget every stable id (a new episode in another building)."""
+        """Forget every stable id and colour seen (a new episode in another building)."""
         self.stable_ids.reset()
+        self.colour_votes.clear()
+
+    def candidate_colours(self, graph: SceneGraph, goal: str, frames: Sequence[CameraFrame]) -> dict[int, str]:
+        """Colour words of a colour goal's candidates (objects whose label matches it), by stable id.
+
+        The votes of every frame composed so far add up per object, so a candidate keeps the colour
+        seen in a look-around after it has left the view, and a close look outweighs a far one.
+        Objects whose box never showed enough pixels get no word; goals without a colour get none
+        at all, so their prompts stay as they were.
+        """
+        if goal_colour(goal) is None:
+            return {}
+        words = text_words(goal)
+        candidates = [o for o in graph.objects.values() if matches_goal(o.label, words)]
+        for object_id, counts in object_votes(candidates, frames, self.config.colours).items():
+            self.colour_votes[object_id] = self.colour_votes.get(object_id, 0) + counts
+        return {
+            o.id: name_from_counts(self.colour_votes[o.id], self.config.colours)
+            for o in candidates
+            if self.colour_votes[o.id].sum() >= self.config.colours.min_pixels
+        }
 
     def update_graph(self, graph: SceneGraph) -> tuple[SceneGraph, IdMapping]:
         """The graph with stable ids; call it for every graph update, in order."""
@@ -146,6 +172,7 @@ class Composer:
             if panorama is not None
             else None
         )
+        frames = ([frame] if frame is not None else []) + list(panorama_frames)
         text = prompt_text(
             stable,
             goal,
@@ -154,6 +181,7 @@ class Composer:
             self.counter,
             camera=camera_summary,
             panorama=panorama_summary,
+            colours=self.candidate_colours(stable, goal, frames),
         )
         if text.omitted_objects:
             logger.debug(

@@ -15,6 +15,7 @@ import re
 from collections.abc import Sequence
 from dataclasses import dataclass
 
+from localnav_ros.prompting.colours import UNSURE
 from localnav_ros.prompting.errors import PromptError
 from localnav_ros.prompting.history import HistoryEntry, recent_lines
 from localnav_ros.prompting.tokens import TokenCounter, estimate_tokens
@@ -85,20 +86,20 @@ def ground_distance_m(obj: ObjectNode, point_m: Sequence[float]) -> float:
     return math.hypot(dx, dy)
 
 
-def _words(text: str) -> set[str]:
+def text_words(text: str) -> set[str]:
     """Lower-case words of text with a plural 's' dropped, for matching labels to the goal."""
     return {w[:-1] if len(w) > 3 and w.endswith("s") else w for w in re.findall(r"[a-z]+", text.lower())}
 
 
 def matches_goal(label: str, goal_words: set[str]) -> bool:
-    """Whether a word of an object label (3+ letters) is one of the goal's words (see _words)."""
-    return any(len(w) >= 3 and w in goal_words for w in _words(label))
+    """Whether a word of an object label (3+ letters) is one of the goal's words (see text_words)."""
+    return any(len(w) >= 3 and w in goal_words for w in text_words(label))
 
 
 def rank_objects(graph: SceneGraph, goal: str, marked: frozenset[int] = frozenset()) -> list[ObjectNode]:
     """Objects in the order the budget keeps them: goal matches, marked in an image, nearest, by id."""
     agent = graph.agent_position_m
-    goal_words = _words(goal)
+    goal_words = text_words(goal)
     relevant = {label: matches_goal(label, goal_words) for label in {o.label for o in graph.objects.values()}}
 
     def key(obj: ObjectNode) -> tuple[bool, bool, float, int]:
@@ -134,10 +135,15 @@ def _page(
     config: TextConfig,
     camera: ImageSummary | None,
     panorama: ImageSummary | None,
+    colours: dict[int, str],
 ) -> _Page:
     """Everything of the prompt that does not depend on which objects the budget keeps."""
     w = WORDINGS[config.style]
     names = {o.id: object_token(o) for o in graph.objects.values()}
+    for object_id, colour in colours.items():
+        if object_id in names:
+            word = w.colour_unsure if colour == UNSURE else colour
+            names[object_id] = w.object_colour.format(object=names[object_id], colour=word)
     agent = graph.agent_position_m
     here = graph.current_room_id
     location = room_token(here) if here is not None and here in graph.rooms else w.location_unknown
@@ -216,10 +222,12 @@ def prompt_text(
     counter: TokenCounter = estimate_tokens,
     camera: ImageSummary | None = None,
     panorama: ImageSummary | None = None,
+    colours: dict[int, str] | None = None,
 ) -> PromptText:
     """The prompt for graph (stable ids) and goal, its object lists cut to config.token_budget.
 
-    history holds past actions, oldest first; the last config.max_history are shown.
+    history holds past actions, oldest first; the last config.max_history are shown. colours
+    gives objects a colour word (prompting.colours, UNSURE written as unclear) after their name.
 
     Raises:
         PromptError: the goal is empty, or the prompt without any listed object already exceeds
@@ -232,7 +240,7 @@ def prompt_text(
     lines = recent_lines(history, config.max_history)
     marked = frozenset(i for s in (camera, panorama) if s is not None for i in s.marked_object_ids)
     ranked = [o.id for o in rank_objects(graph, goal, marked)]
-    page = _page(graph, goal, lines, config, camera, panorama)
+    page = _page(graph, goal, lines, config, camera, panorama, colours or {})
 
     def attempt(k: int) -> tuple[str, int, int, set[int]]:
         text, omitted, listed = _render(page, set(ranked[:k]))

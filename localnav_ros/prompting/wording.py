@@ -62,6 +62,8 @@ class Wording:
     rules: tuple[str, ...]
     format_header: str
     format_lines: tuple[str, ...]
+    object_colour: str
+    colour_unsure: str
 
 
 NORMAL_WORDING = Wording(
@@ -122,6 +124,8 @@ NORMAL_WORDING = Wording(
         "<REASONING>a short reason for the next action</REASONING>",
         "<ACTION>one action, e.g. navigate(3)</ACTION>",
     ),
+    object_colour="{object} ({colour})",
+    colour_unsure="colour unclear",
 )
 
 # Articles, copulas and filler: the words the caveman ablation drops.

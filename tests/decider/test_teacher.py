@@ -1,3 +1,5 @@
+import re
+
 from localnav_ros.decider.prompt_view import read_prompt
 from localnav_ros.decider.teacher import TeacherBackend, parse_goal
 from localnav_ros.decider.types import DecisionInput
@@ -131,3 +133,65 @@ def test_wording_varies_with_the_request_but_is_reproducible():
     answers = {decide(text, objects={2, 5}, request_id=f"r-{i}").raw_text for i in range(12)}
     assert len(answers) > 1
     assert decide(text, objects={2, 5}, request_id="r-3").raw_text == decide(text, objects={2, 5}, request_id="r-3").raw_text
+
+
+SOFAS = ["R(0): sofa_O(2), table_O(3)", "R(1): sofa_O(5), sofa_O(8)"]
+
+
+def sofas(colours):
+    """The SOFAS rooms with a colour word after the sofas in colours ({id: word})."""
+    return [re.sub(r"sofa_O\((\d+)\)", lambda m: m.group(0) + (f" ({colours[int(m.group(1))]})" if int(m.group(1)) in colours else ""), r)
+            for r in SOFAS]
+
+
+def test_a_colour_goal_keeps_its_colour():
+    goal = parse_goal("a blue sofa", LABELS)
+    assert (goal.target, goal.context, goal.colour) == ("sofa", (), "blue")
+
+
+def test_the_prompt_view_reads_the_colour_words_after_object_names():
+    view = read_prompt(prompt("a blue sofa", "R(0)", "sofa_O(2) (red)", sofas({2: "red", 5: "colour unclear"})))
+    assert view.colours == {2: "red", 5: "colour unclear"}
+    assert {o.id: o.label for o in view.objects.values()} == {2: "sofa", 3: "table", 5: "sofa", 8: "sofa"}
+    assert view.nearby_ids == {2}
+
+
+def test_a_candidate_seen_in_the_goals_colour_goes_first():
+    result = decide(prompt("a blue sofa", "R(0)", "", sofas({2: "red", 5: "grey", 8: "blue"})), objects={2, 3, 5, 8})
+    assert (result.action, result.argument) == ("navigate", "8")
+
+
+def test_a_candidate_seen_in_another_colour_is_not_chosen():
+    result = decide(prompt("a blue sofa", "R(0)", "", sofas({2: "red", 5: "grey"})), objects={2, 3, 5, 8})
+    assert (result.action, result.argument) == ("navigate", "8")
+
+
+def test_a_candidate_of_unclear_colour_is_gone_to_and_checked():
+    result = decide(prompt("a blue sofa", "R(0)", "", sofas({2: "colour unclear", 5: "red", 8: "red"})),
+                    objects={2, 3, 5, 8})
+    assert (result.action, result.argument) == ("navigate", "2")
+    assert "colour" in result.raw_text
+
+
+def test_on_arrival_the_goals_colour_ends_the_task_and_another_colour_moves_on():
+    history = ["navigate(O(2)): reached"]
+    right = decide(prompt("a blue sofa", "R(0)", "sofa_O(2) (blue)", sofas({2: "blue"}), history), objects={2, 3, 5, 8})
+    assert right.action == "done"
+    wrong = decide(prompt("a blue sofa", "R(0)", "sofa_O(2) (red)", sofas({2: "red"}), history), objects={2, 3, 5, 8})
+    assert (wrong.action, wrong.argument) == ("navigate", "5")
+
+
+def test_on_arrival_an_unclear_colour_ends_the_task_unless_another_candidate_shows_the_goals_colour():
+    history = ["navigate(O(5)): reached"]
+    alone = decide(prompt("a blue sofa", "R(1)", "sofa_O(5) (colour unclear)", sofas({5: "colour unclear"}), history),
+                   objects={2, 3, 5, 8})
+    assert alone.action == "done"
+    other = decide(prompt("a blue sofa", "R(1)", "sofa_O(5) (colour unclear)", sofas({5: "colour unclear", 8: "blue"}),
+                          history), objects={2, 3, 5, 8})
+    assert (other.action, other.argument) == ("navigate", "8")
+
+
+def test_a_candidate_reached_before_and_left_is_not_gone_back_to():
+    history = ["navigate(O(2)): reached", "navigate(O(5)): reached"]
+    result = decide(prompt("a blue sofa", "R(1)", "", sofas({5: "red"}), history), objects={2, 3, 5, 8})
+    assert (result.action, result.argument) == ("navigate", "8")
