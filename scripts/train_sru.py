@@ -20,7 +20,7 @@ from localnav_ros.navigation.sru_model import DEFAULT_WEIGHTS, save_checkpoint
 from localnav_ros.navigation.sru_train import TrainConfig, train
 
 QUICK = dict(train_home_seeds=(1000, 1001), episodes_per_home=2, dagger_betas=(1.0, 0.5), vae_epochs=1,
-             bc_epochs=(2, 1), val_home_seeds=(100_000,), val_episodes_per_home=2)
+             bc_epochs=(2, 1))
 
 
 def source_revision() -> str:
@@ -51,8 +51,7 @@ def main() -> None:
                     train_config=config.to_dict())
     print(f"wrote {args.out} ({args.out.stat().st_size / 1e6:.2f} MB): {result.steps} gradient steps on "
           f"{result.frames} frames, rollout success per round {[round(s, 2) for s in result.round_success]}, "
-          f"validation success per round {[round(s, 2) for s in result.val_success]} (kept round "
-          f"{result.best_round}), {time.monotonic() - t0:.0f} s")
+          f"{time.monotonic() - t0:.0f} s")
 
 
 if __name__ == "__main__":

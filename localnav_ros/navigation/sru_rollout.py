@@ -26,9 +26,6 @@ from localnav_ros.sim.navgrid import NavGrid
 from localnav_ros.sim.render import Renderer
 
 NS = 1_000_000_000
-# The simulated base's footprint radius: the grid that judges collisions is inflated by it, and the
-# safety layer's corridor is as wide, so the layer stops before every move the grid would block.
-ROBOT_RADIUS_M = 0.25
 
 
 @dataclass(frozen=True)
@@ -43,10 +40,8 @@ class PointGoalEpisode:
 
 
 def _sim_controller() -> ControllerConfig:
-    """The node's defaults, with the obstacle check measured from the sim camera's mount over the
-    sim base's width."""
-    return ControllerConfig(safety=SafetyConfig(camera_forward_offset_m=QuadrupedConfig().camera_forward_m,
-                                                robot_half_width_m=ROBOT_RADIUS_M))
+    """The node's defaults, with the obstacle check measured from the sim camera's mount."""
+    return ControllerConfig(safety=SafetyConfig(camera_forward_offset_m=QuadrupedConfig().camera_forward_m))
 
 
 @dataclass(frozen=True)
@@ -55,10 +50,6 @@ class RolloutConfig:
 
     control_hz: float = 5.0
     max_steps: int = 150
-    # End (as a failure) after this many consecutive blocked moves; None runs to max_steps. Training
-    # rollouts use it so that a policy pinned against a wall adds a few recovery labels, not a
-    # hundred copies of one state.
-    max_blocked_steps: int | None = None
     agent: QuadrupedConfig = field(default_factory=QuadrupedConfig)
     controller: ControllerConfig = field(default_factory=_sim_controller)
 
@@ -96,7 +87,7 @@ class SimWorld:
                                            k.fx * render_scale, k.fy * render_scale,
                                            k.cx * render_scale, k.cy * render_scale)
         self.home = generate_home(home_seed)
-        self.navgrid = NavGrid.from_home(self.home, robot_radius_m=ROBOT_RADIUS_M)
+        self.navgrid = NavGrid.from_home(self.home)
         self.planning_grids = tuple(NavGrid.from_home(self.home, robot_radius_m=r) for r in planning_radii_m)
         self.renderer = Renderer(self.home, self.intrinsics)
 
@@ -136,7 +127,7 @@ def run_episode(world: SimWorld, episode: PointGoalEpisode, source: CommandSourc
     controller = PlannerController(config.controller, source)
     agent = QuadrupedAgent([world.navgrid], BodyPose(*episode.start_xy, episode.start_yaw_rad), config.agent)
     dt_ns = int(round(NS / config.control_hz))
-    steps, success, blocked = 0, False, 0
+    steps, success = 0, False
     for step in range(config.max_steps):
         now_ns = (step + 1) * dt_ns
         vx, vy, wz = agent.velocity
@@ -152,7 +143,5 @@ def run_episode(world: SimWorld, episode: PointGoalEpisode, source: CommandSourc
         if out.state is PlannerState.REACHED:
             success = True
             break
-        blocked = 0 if agent.step(out.command, dt_ns / NS) else blocked + 1
-        if config.max_blocked_steps is not None and blocked >= config.max_blocked_steps:
-            break
+        agent.step(out.command, dt_ns / NS)
     return EpisodeResult(episode, success, steps, agent.collisions, agent.path_length_m)
