@@ -21,8 +21,8 @@ import numpy as np
 from localnav_ros.prompting.marks import CameraFrame
 from localnav_ros.scene_graph.types import ObjectNode
 
-# Reference albedos (RGB 0-255) of the colour words, as the simulator paints its objects
-# (localnav_ros.sim.priors.COLOURS_RGB; a test keeps the two equal).
+# Reference albedos (RGB 0-255) of the colour words; the simulator paints its objects with them
+# (localnav_ros.sim.priors.COLOURS_RGB).
 NAMED_COLOURS_RGB: dict[str, tuple[int, int, int]] = {
     "red": (200, 40, 40),
     "blue": (40, 70, 200),

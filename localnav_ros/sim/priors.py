@@ -10,6 +10,8 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+from localnav_ros.prompting.colours import NAMED_COLOURS_RGB
+
 
 @dataclass(frozen=True)
 class Prior:
@@ -130,18 +132,8 @@ SIZES_M: dict[str, tuple[float, ...]] = {
 COLOURED_LABELS = frozenset(
     {"sofa", "chair", "bed", "table", "cabinet", "chest_of_drawers", "stool", "towel", "vase", "clothes", "refrigerator"}
 )
-COLOURS_RGB: dict[str, tuple[int, int, int]] = {
-    "red": (200, 40, 40),
-    "blue": (40, 70, 200),
-    "green": (50, 160, 60),
-    "yellow": (230, 200, 40),
-    "white": (235, 235, 230),
-    "black": (35, 35, 35),
-    "brown": (120, 75, 40),
-    "grey": (130, 130, 135),
-    "orange": (235, 130, 30),
-    "purple": (120, 50, 150),
-}
+# The simulator paints in the colour words the composer names (one table for both).
+COLOURS_RGB = NAMED_COLOURS_RGB
 
 # Attribute phrases used by goals; a home holds at most one sitting person, so each is unique.
 ATTR_PERSON_ON_CHAIR = "person sitting on it"

@@ -5,7 +5,7 @@ import pytest
 
 from localnav_ros.geometry import R_BODY_OPTICAL, make_transform
 from localnav_ros.prompting import CameraFrame
-from localnav_ros.prompting.colours import NAMED_COLOURS_RGB, UNSURE, goal_colour, name_colour, name_from_counts, object_votes
+from localnav_ros.prompting.colours import UNSURE, goal_colour, name_colour, name_from_counts, object_votes
 from localnav_ros.scene_graph.types import ObjectNode
 from localnav_ros.sim import ZED2I_640X360, Box, Home, Renderer, SimObject
 from localnav_ros.sim.boxes import boxes_to_mesh
@@ -45,10 +45,6 @@ def _node(object_id: int, lo: tuple[float, ...], hi: tuple[float, ...]) -> Objec
 
 def object_colours(nodes: list[ObjectNode], frames: list[CameraFrame]) -> dict[int, str]:
     return {i: name_from_counts(c) for i, c in object_votes(nodes, frames).items()}
-
-
-def test_the_colour_words_are_the_simulators_colours():
-    assert NAMED_COLOURS_RGB == COLOURS_RGB
 
 
 @pytest.mark.parametrize("colour", sorted(COLOURS_RGB))
