@@ -204,6 +204,7 @@ class SceneGraphBuilder:
                 observations=cluster.observations,
                 room_id=room_at(cluster.centroid_m[:2]),
                 category_id=cluster.category_id,
+                footprint_m=cluster.footprint_m,
             )
         used: set[int] = set()
         for cluster in frontiers:

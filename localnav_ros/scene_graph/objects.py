@@ -12,6 +12,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+import cv2
 import numpy as np
 from localnav_ros.scene_graph.config import SceneGraphConfig
 from localnav_ros.scene_graph.graph import connected_components
@@ -44,6 +45,7 @@ class ObjectCluster:
     bbox_min_m: tuple[float, float, float]
     bbox_max_m: tuple[float, float, float]
     observations: int
+    footprint_m: tuple[tuple[float, float], ...] = ()
 
 
 def extract_objects(
@@ -128,10 +130,24 @@ def _clusters(
                 bbox_min_m=tuple(float(v) for v in part.min(axis=0) * voxel),
                 bbox_max_m=tuple(float(v) for v in (part.max(axis=0) + 1) * voxel),
                 observations=int(votes[start:end].max()),
+                footprint_m=footprint(part, voxel),
             )
         )
     clusters.sort(key=lambda c: (c.category_id, c.centroid_m))
     return clusters
+
+
+def footprint(ijk: np.ndarray, voxel_m: float) -> tuple[tuple[float, float], ...]:
+    """The smallest-area rectangle around the ground cells of voxels ijk, as four (x, y) corners.
+
+    The navigator measures the success distance against it: the axis-aligned box of an object at
+    an angle to the map axes reaches up to 0.5 m beyond the object, and a spot near that box's
+    corner can lie outside the real success zone.
+    """
+    cells = np.unique(ijk[:, :2], axis=0).astype(np.float32)
+    (cx, cy), (w, h), angle = cv2.minAreaRect((cells + 0.5) * voxel_m)
+    corners = cv2.boxPoints(((cx, cy), (w + voxel_m, h + voxel_m), angle))
+    return tuple((float(x), float(y)) for x, y in corners)
 
 
 class ObjectTracker:

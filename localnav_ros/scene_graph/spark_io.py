@@ -68,6 +68,7 @@ def to_spark_dsg(graph: SceneGraph) -> Any:
             "observations": obj.observations, "room_id": obj.room_id, "attributes": list(obj.attributes),
             # Exact box: BoundingBox keeps float32 centre and size, which round min/max.
             "bbox_min_m": list(obj.bbox_min_m), "bbox_max_m": list(obj.bbox_max_m),
+            "footprint_m": [list(corner) for corner in obj.footprint_m],
         })
         out.add_node(OBJECTS_LAYER, sym("O", obj.id), attrs)
         if len(places):
@@ -192,6 +193,7 @@ def _object(node: Any, dsg_graph: Any, graph: SceneGraph, labelspace: LabelSpace
         room_id=room,
         category_id=label_id,
         attributes=tuple(info.get("attributes", ())),
+        footprint_m=tuple((float(x), float(y)) for x, y in info.get("footprint_m", ())),
     )
 
 

@@ -15,7 +15,13 @@ Vec3 = tuple[float, float, float]
 
 @dataclass(frozen=True)
 class ObjectNode:
-    """An object instance (Hydra layer 2, symbol 'O')."""
+    """An object instance (Hydra layer 2, symbol 'O').
+
+    The box is axis-aligned in the graph's frame, which our builder takes from the odometry, so it
+    is turned against the walls by the start heading: a sofa 0.9 m x 1.8 m seen at 40 degrees gets a
+    1.8 m x 2.0 m box. footprint_m is the tighter ground outline when the source has one (our
+    builder: the smallest rectangle around the object's voxels), corners in order; () = the box.
+    """
 
     id: int
     label: str
@@ -26,6 +32,7 @@ class ObjectNode:
     room_id: int | None = None
     category_id: int = -1
     attributes: tuple[str, ...] = ()
+    footprint_m: tuple[tuple[float, float], ...] = ()
 
 
 @dataclass(frozen=True)

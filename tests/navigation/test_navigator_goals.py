@@ -42,6 +42,15 @@ def test_the_candidate_nearest_by_path_wins_over_the_nearest_in_a_straight_line(
     assert goal.yaw_rad == pytest.approx(math.atan2(0.5, -1.0))
 
 
+def test_navigate_measures_reach_to_the_footprint_not_to_the_axis_aligned_box():
+    # A sofa lying diagonally from (0, 0) to (2, 2): its box's corner (2, 0) is far from the sofa itself.
+    sofa = ObjectNode(6, "sofa", (1.0, 1.0, 0.4), (0.0, 0.0, 0.0), (2.0, 2.0, 0.8),
+                      footprint_m=((-0.3, 0.3), (0.3, -0.3), (2.3, 1.7), (1.7, 2.3)))
+    graph = _graph({1: (2.1, -0.1, None), 2: (2.2, 0.8, None), 3: (3.0, -0.2, None)}, [(1, 2), (1, 3)], [sofa])
+    goal = object_goal(graph, 6, FreeSpace(graph, (3.0, -0.2, 0.4), CONFIG.place_link_radius_m), CONFIG)
+    assert goal.position_m[:2] == (2.2, 0.8)
+
+
 def test_a_free_place_under_the_object_is_not_a_goal():
     graph = _graph({1: (0.0, 0.0, None), 2: (1.0, 0.0, None), 3: (2.0, 0.0, None)}, [(1, 2), (2, 3)],
                    [_box(4, 1.0, 0.0, half_x=0.5, half_y=0.5, label="table")])

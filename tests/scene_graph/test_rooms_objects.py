@@ -2,11 +2,12 @@
 
 import cv2
 import numpy as np
+import pytest
 
 from localnav_ros.scene_graph import SceneGraphConfig
 from localnav_ros.scene_graph.frontiers import door_cells
 from localnav_ros.scene_graph.graph import connected_components
-from localnav_ros.scene_graph.objects import ObjectCluster, ObjectTracker, extract_objects
+from localnav_ros.scene_graph.objects import ObjectCluster, ObjectTracker, extract_objects, footprint
 from localnav_ros.scene_graph.places import FreeSpace2D, build_places
 from localnav_ros.scene_graph.rooms import RoomTracker, segment_rooms
 from localnav_ros.scene_graph.voxel_map import VoxelMap
@@ -109,6 +110,20 @@ def test_parts_with_overlapping_boxes_merge_into_one_object():
 def test_touching_objects_of_different_categories_stay_apart():
     found = objects_in(fill_blobs([((10, 10, 0), (20, 20, 8), 5), ((20, 10, 0), (26, 16, 10), 3)]))
     assert sorted(c.category_id for c in found) == [3, 5]
+
+
+def test_the_footprint_of_a_sofa_at_an_angle_is_its_own_rectangle_not_the_axis_aligned_box():
+    """A 0.9 x 1.8 m sofa turned 40 degrees: its axis-aligned box covers about twice its area."""
+    u, v = np.meshgrid(np.arange(0.0, 0.9, RES / 2), np.arange(0.0, 1.8, RES / 2))
+    angle = np.radians(40.0)
+    x = 2.0 + u * np.cos(angle) - v * np.sin(angle)
+    y = 1.0 + u * np.sin(angle) + v * np.cos(angle)
+    ijk = np.unique(np.stack([np.floor(x / RES), np.floor(y / RES), np.zeros_like(x)], axis=-1).reshape(-1, 3), axis=0)
+    corners = np.array(footprint(ijk.astype(np.int64), RES))
+    sides = sorted(np.linalg.norm(corners - np.roll(corners, 1, axis=0), axis=1).round(2)[:2])
+    assert sides[0] == pytest.approx(0.9, abs=0.1) and sides[1] == pytest.approx(1.8, abs=0.1)
+    box = (ijk[:, :2].max(axis=0) + 1 - ijk[:, :2].min(axis=0)) * RES
+    assert box.prod() > 1.8 * sides[0] * sides[1]
 
 
 def cluster(category: int, keys: range, x_m: float) -> ObjectCluster:

@@ -28,7 +28,8 @@ def small_graph() -> SceneGraph:
     graph.place_edges = [(1 << 40, (1 << 40) + 8)]
     graph.rooms = {7: RoomNode(7, (0.15, 0.0, 0.0), "", tuple(sorted(graph.places)))}
     graph.objects = {3: ObjectNode(3, "chair", (0.5, 0.25, 0.5), (0.25, 0.0, 0.0), (0.75, 0.5, 1.0),
-                                   observations=9, room_id=7, category_id=3)}
+                                   observations=9, room_id=7, category_id=3,
+                                   footprint_m=((0.25, 0.25), (0.5, 0.0), (0.75, 0.25), (0.5, 0.5)))}
     graph.frontiers = {11: Frontier(11, (2.0, 0.0, 0.75), 120, near_door=True, near_stairs=False, room_id=7)}
     return graph
 
