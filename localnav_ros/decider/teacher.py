@@ -113,8 +113,9 @@ class _Past:
 
 def _read_history(lines: tuple[str, ...]) -> _Past:
     """What the history lines say was done. A navigate() that failed is ruled out until the agent
-    has moved on (an explored room or a new one changes the free space, so it may work then), and
-    for good once it failed twice."""
+    has moved on (an explored room or a drive to frontiers changes the free space, so it may work
+    then), and for good once it failed twice. Frontiers count as used up when find_new_rooms()
+    was refused for want of any."""
     reached, explored, failed_rooms = set(), set(), set()
     failures: dict[int, int] = {}
     pending: set[int] = set()
@@ -142,11 +143,11 @@ def _read_history(lines: tuple[str, ...]) -> _Past:
                 explored.add(ident)
                 pending.clear()
         elif action == "find_new_rooms":
-            if "new room" in outcome:
-                exhausted = False
+            # A drive to frontiers changed the free space, whether it found a room or not; only a
+            # refusal (no frontier at all) uses them up, since frontiers appear as the map grows.
+            exhausted = bad
+            if not bad:
                 pending.clear()
-            elif "no frontier" in outcome or bad:
-                exhausted = True
     failed_objects = pending | {i for i, n in failures.items() if n >= 2}
     return _Past(frozenset(reached), frozenset(failed_objects), frozenset(explored), frozenset(failed_rooms), exhausted,
                  just_reached)

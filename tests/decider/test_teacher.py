@@ -3,6 +3,7 @@ import re
 from localnav_ros.decider.prompt_view import read_prompt
 from localnav_ros.decider.teacher import TeacherBackend, parse_goal
 from localnav_ros.decider.types import DecisionInput
+from localnav_ros.prompting.history import HistoryEntry, Outcome
 
 LABELS = {"chair", "person", "table", "sofa", "bed", "bathtub", "toilet", "tv_monitor", "dining_table", "plant"}
 
@@ -114,12 +115,20 @@ def test_with_no_promising_room_the_start_room_is_looked_at_then_new_rooms_are_s
 
 
 def test_when_frontiers_run_out_the_remaining_rooms_are_explored_then_the_teacher_gives_up():
-    history = ["explore(R(0)): reached", "find_new_rooms(): no frontier left"]
+    history = [HistoryEntry("explore", "R(0)", Outcome.REACHED, "looked around").line(),
+               HistoryEntry("find_new_rooms", "", Outcome.INVALID, "no frontier left").line()]
     rooms = ["R(0): sofa_O(1)", "R(1): chair_O(2)"]
     result = decide(prompt("a bathtub", "R(0)", "", rooms, history), objects={1, 2}, rooms={0, 1})
     assert (result.action, result.argument) == ("explore", "1")
-    history.append("explore(R(1)): reached")
+    history.append(HistoryEntry("explore", "R(1)", Outcome.REACHED, "looked around").line())
     assert decide(prompt("a bathtub", "R(0)", "", rooms, history), objects={1, 2}, rooms={0, 1}).action == "done"
+
+
+def test_a_drive_to_frontiers_that_found_no_room_does_not_use_the_frontiers_up():
+    history = [HistoryEntry("explore", "R(0)", Outcome.REACHED, "looked around").line(),
+               HistoryEntry("find_new_rooms", "", Outcome.NO_NEW_ROOM, "no frontier left").line()]
+    result = decide(prompt("a bathtub", "R(0)", "", ["R(0): sofa_O(1)"], history), objects={1}, rooms={0})
+    assert result.action == "find_new_rooms"
 
 
 def test_failed_navigation_targets_are_not_tried_again():
