@@ -141,7 +141,7 @@ def footprint(ijk: np.ndarray, voxel_m: float) -> tuple[tuple[float, float], ...
     """The smallest-area rectangle around the ground cells of voxels ijk, as four (x, y) corners.
 
     The navigator measures the success distance against it: the axis-aligned box of an object at
-    an angle to the map axes reaches up to 0.5 m beyond the object, and a spot near that box's
+    an angle to the map axes reaches well beyond the object at its corners, and a spot near such a
     corner can lie outside the real success zone.
     """
     cells = np.unique(ijk[:, :2], axis=0).astype(np.float32)
