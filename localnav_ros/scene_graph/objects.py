@@ -144,8 +144,8 @@ def footprint(ijk: np.ndarray, voxel_m: float) -> tuple[tuple[float, float], ...
     an angle to the map axes reaches well beyond the object at its corners, and a spot near such a
     corner can lie outside the real success zone.
     """
-    cells = np.unique(ijk[:, :2], axis=0).astype(np.float32)
-    (cx, cy), (w, h), angle = cv2.minAreaRect((cells + 0.5) * voxel_m)
+    cells = ((ijk[:, :2] + 0.5) * voxel_m).astype(np.float32)  # repeats do not change the rectangle
+    (cx, cy), (w, h), angle = cv2.minAreaRect(cells)
     corners = cv2.boxPoints(((cx, cy), (w + voxel_m, h + voxel_m), angle))
     return tuple((float(x), float(y)) for x, y in corners)
 
