@@ -15,6 +15,9 @@ import re
 from collections.abc import Sequence
 from dataclasses import dataclass
 
+import cv2
+import numpy as np
+
 from localnav_ros.prompting.colours import UNSURE
 from localnav_ros.prompting.errors import PromptError
 from localnav_ros.prompting.history import HistoryEntry, recent_lines
@@ -83,24 +86,11 @@ def ground_distance_m(obj: ObjectNode, point_m: Sequence[float]) -> float:
     """Ground-plane (x, y) distance from point_m to the object's footprint (its bounding box when
     it has none), 0 inside it."""
     if obj.footprint_m:
-        return polygon_distance_m(obj.footprint_m, (point_m[0], point_m[1]))
+        outline = np.asarray(obj.footprint_m, dtype=np.float32)
+        return max(0.0, -cv2.pointPolygonTest(outline, (float(point_m[0]), float(point_m[1])), True))
     dx = max(obj.bbox_min_m[0] - point_m[0], 0.0, point_m[0] - obj.bbox_max_m[0])
     dy = max(obj.bbox_min_m[1] - point_m[1], 0.0, point_m[1] - obj.bbox_max_m[1])
     return math.hypot(dx, dy)
-
-
-def polygon_distance_m(corners: Sequence[tuple[float, float]], point: tuple[float, float]) -> float:
-    """Distance from point to a convex polygon given by its corners in order, 0 inside it."""
-    px, py = point
-    sides, edge_distances = [], []
-    for (ax, ay), (bx, by) in zip(corners, (*corners[1:], corners[0])):
-        ex, ey = bx - ax, by - ay
-        sides.append(ex * (py - ay) - ey * (px - ax))
-        t = min(1.0, max(0.0, ((px - ax) * ex + (py - ay) * ey) / (ex * ex + ey * ey or 1.0)))
-        edge_distances.append(math.hypot(px - ax - t * ex, py - ay - t * ey))
-    if all(s >= 0 for s in sides) or all(s <= 0 for s in sides):
-        return 0.0
-    return min(edge_distances)
 
 
 def text_words(text: str) -> set[str]:
