@@ -20,6 +20,8 @@
       pos_tracking_enabled: true
       imu_fusion: true
       area_memory: true
+      set_gravity_as_origin: true        # a level odom frame: the builder takes its z as up; a frame
+                                         # tilted with the hand-held camera turns far floor into obstacles
       publish_tf: true                   # the launch file sets publish_tf / publish_map_tf again
       publish_map_tf: true
       map_frame: map

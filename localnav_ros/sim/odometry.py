@@ -4,6 +4,12 @@ Drift is modelled the way VIO drifts: each motion increment is measured with an 
 noise whose variance grows with the distance moved, a scale error, yaw noise and bias), and the
 estimate chains the noisy increments, so a heading error bends all later motion. Now and then the
 estimate jumps a little (a loop-closure or relocalisation correction). Seeded, time passed in.
+
+The odom frame is level, as the ZED's is with its IMU fused: it starts at the first pose and its
+heading, with z against gravity, so a camera pitched down keeps its pitch in the odometry. (An odom
+frame equal to the first pitched pose tilts the whole map: the floor then climbs 8 cm per metre
+for the handheld rig's 0.08 rad and turns into obstacles.) Errors are yaw and translation in that
+level frame; VIO holds roll and pitch against gravity.
 """
 
 from __future__ import annotations
@@ -13,7 +19,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from localnav_ros.geometry import invert, make_transform
+from localnav_ros.geometry import invert, make_transform, yaw_of
 from localnav_ros.sim.errors import SimError
 
 
@@ -74,20 +80,21 @@ class VioOdometry:
         jumped = False
         if self._true_prev is None:
             est = np.eye(4)
+            est[:3, :3] = _yaw_matrix(-yaw_of(T[:3, :3])) @ T[:3, :3]
             dt_s = 0.0
             prev_est = est
         else:
             dt_s = (true_stamp_ns - self._true_stamp_prev_ns) * 1e-9
             delta = invert(self._true_prev) @ T
             dist = float(np.linalg.norm(delta[:3, 3]))
-            noisy = delta.copy()
-            noisy[:3, 3] *= 1.0 + c.scale_error
-            noisy[:2, 3] += rng.normal(0.0, c.xy_noise_per_sqrt_m * math.sqrt(dist), 2)
-            noisy[2, 3] += rng.normal(0.0, c.z_noise_per_sqrt_m * math.sqrt(dist))
-            dyaw = c.yaw_bias_rad_per_m * dist + rng.normal(0.0, c.yaw_noise_per_sqrt_m * math.sqrt(dist))
-            noisy[:3, :3] = _yaw_matrix(dyaw) @ noisy[:3, :3]
             prev_est = self._est
-            est = prev_est @ noisy
+            heading = _yaw_matrix(yaw_of(prev_est[:3, :3]))
+            noise = np.array([*rng.normal(0.0, c.xy_noise_per_sqrt_m * math.sqrt(dist), 2),
+                              rng.normal(0.0, c.z_noise_per_sqrt_m * math.sqrt(dist))])
+            dyaw = c.yaw_bias_rad_per_m * dist + rng.normal(0.0, c.yaw_noise_per_sqrt_m * math.sqrt(dist))
+            est = np.eye(4)
+            est[:3, :3] = _yaw_matrix(dyaw) @ prev_est[:3, :3] @ delta[:3, :3]
+            est[:3, 3] = prev_est[:3, 3] + prev_est[:3, :3] @ delta[:3, 3] * (1.0 + c.scale_error) + heading @ noise
             if rng.random() < 1.0 - math.exp(-c.jump_rate_hz * dt_s):
                 jump = make_transform(_yaw_matrix(rng.normal(0.0, c.jump_yaw_rad)), (*rng.normal(0.0, c.jump_xy_m, 2), 0.0))
                 est = jump @ est

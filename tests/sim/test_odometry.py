@@ -71,3 +71,19 @@ def test_out_of_order_poses_are_rejected():
     odo.update(np.eye(4), 10)
     with pytest.raises(SimError, match="not after"):
         odo.update(np.eye(4), 10)
+
+
+def test_odom_frame_is_level_for_a_pitched_camera():
+    """The ZED's odom frame is gravity-aligned: a camera pitched down keeps its pitch in the odometry,
+    and a level walk stays at one height (a frame tilted with the camera makes the floor climb)."""
+    from localnav_ros.geometry import make_transform
+
+    c, s = math.cos(0.08), math.sin(0.08)
+    pitch_down = make_transform(np.array([[c, 0.0, s], [0.0, 1.0, 0.0], [-s, 0.0, c]]), (0.0, 0.0, 1.5))
+    poses = [BodyPose(1.0 + 0.1 * k, 2.0, 0.7).matrix() @ pitch_down for k in range(30)]
+    odo = VioOdometry(NO_DRIFT, seed=0)
+    out = [odo.update(T, t) for T, t in zip(poses, _stamps(30))]
+    assert np.allclose(out[0].T_odom_body[:3, 3], 0.0)
+    assert np.allclose(out[0].T_odom_body[:3, :3], pitch_down[:3, :3], atol=1e-9)
+    assert abs(out[-1].T_odom_body[2, 3]) < 1e-9
+    assert np.isclose(np.hypot(*out[-1].T_odom_body[:2, 3]), 2.9)
