@@ -133,6 +133,11 @@ class SceneGraphBuilderNode(Node):
             return
         now_ns = self.get_clock().now().nanoseconds
         graph = self.builder.update(now_ns)
+        tilt = self.builder.floor_tilt_rad
+        if tilt is not None and math.degrees(tilt) > self.config.max_floor_tilt_deg:
+            self.get_logger().warning(
+                f"the floor is tilted {math.degrees(tilt):.1f} degrees in {self.map_frame}: the odometry frame is not "
+                f"level, so far floor maps as obstacles (ZED: set pos_tracking.set_gravity_as_origin true)", once=True)
         deleted_objects, deleted_rooms = self.builder.take_deleted()
         deleted = node_symbol_values("O", deleted_objects) + node_symbol_values("R", deleted_rooms)
         self.sequence += 1

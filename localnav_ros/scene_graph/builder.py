@@ -21,7 +21,13 @@ from localnav_ros.scene_graph.frames import Frame
 from localnav_ros.scene_graph.frontiers import FrontierCluster, extract_frontiers
 from localnav_ros.scene_graph.labelspace import LabelSpace
 from localnav_ros.scene_graph.objects import ObjectTracker, extract_objects
-from localnav_ros.scene_graph.places import PlacesGraph, build_places, estimate_floor_z, project_free_space
+from localnav_ros.scene_graph.places import (
+    PlacesGraph,
+    build_places,
+    estimate_floor_z,
+    floor_tilt_rad,
+    project_free_space,
+)
 from localnav_ros.scene_graph.pose_gate import PoseGate, PoseVerdict
 from localnav_ros.scene_graph.rooms import RoomTracker, segment_rooms
 from localnav_ros.scene_graph.types import Frontier, ObjectNode, PlaceNode, RoomNode, SceneGraph
@@ -57,6 +63,7 @@ class SceneGraphBuilder:
         self.deleted_object_ids: list[int] = []
         self.deleted_room_ids: list[int] = []
         self.stage_ms: dict[str, float] = {}
+        self.floor_tilt_rad: float | None = None
         self._last_stamp_ns: int | None = None
         self._agent_position_m: np.ndarray | None = None
         self._floor_label = self._label_or_none("floor")
@@ -124,6 +131,7 @@ class SceneGraphBuilder:
         floor_z = cfg.floor_z_m
         if floor_z is None:
             floor_z = estimate_floor_z(self.map, occupied, labels, self._floor_label)
+        self.floor_tilt_rad = floor_tilt_rad(self.map, occupied, labels, self._floor_label, floor_z)
         space = project_free_space(self.map, floor_z, cfg)
         places = build_places(space, cfg)
         marks.append(clock())

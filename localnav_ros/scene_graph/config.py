@@ -57,6 +57,8 @@ class SceneGraphConfig:
     jump_reset_frames: int = 3
     # Floor and height bands (metres above the floor).
     floor_z_m: float | None = None
+    # A floor tilted more than this against the map frame is warned about (an odom frame not levelled).
+    max_floor_tilt_deg: float = 2.0
     obstacle_band_m: tuple[float, float] = (0.1, 1.2)
     frontier_band_m: tuple[float, float] = (0.1, 1.5)
     # Objects.

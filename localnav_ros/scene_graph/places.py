@@ -83,6 +83,26 @@ def estimate_floor_z(vmap: VoxelMap, occupied: np.ndarray, labels: np.ndarray, f
     return float(vmap.origin[2] + lowest_busy + 0.5) * voxel
 
 
+def floor_tilt_rad(vmap: VoxelMap, occupied: np.ndarray, labels: np.ndarray, floor_label: int | None,
+                   floor_z_m: float) -> float | None:
+    """Tilt of the floor against the map's xy plane: a plane fitted through the floor-labelled voxels
+    within half a metre of floor_z_m (another storey stays out). None when fewer than 200 of them, or
+    less than 2 m of floor along either axis, make the fit unreliable.
+
+    Everything at floor level assumes a level map frame; a tilt beyond a degree or two means the
+    odometry's frame is not levelled by gravity, and the far floor is turning into obstacles.
+    """
+    if floor_label is None:
+        return None
+    xyz = vmap.centers_m(occupied[labels == floor_label])
+    xyz = xyz[np.abs(xyz[:, 2] - floor_z_m) <= 0.5]
+    if len(xyz) < 200 or np.ptp(xyz[:, :2], axis=0).min() < 2.0:
+        return None
+    design = np.c_[xyz[:, :2] - xyz[:, :2].mean(axis=0), np.ones(len(xyz))]
+    (slope_x, slope_y, _), *_ = np.linalg.lstsq(design, xyz[:, 2], rcond=None)
+    return float(np.arctan(np.hypot(slope_x, slope_y)))
+
+
 def project_free_space(vmap: VoxelMap, floor_z_m: float, config: SceneGraphConfig) -> FreeSpace2D:
     """Classify voxel columns as free or occupied in the obstacle band above floor_z_m."""
     low = max(vmap.z_layer(floor_z_m + config.obstacle_band_m[0]), 0)

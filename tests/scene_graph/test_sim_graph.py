@@ -78,3 +78,22 @@ def test_the_same_frames_give_byte_identical_graphs(explored_home):
             builder.integrate(frame)
         payloads.append(to_dsg_bytes(builder.update(7)))
     assert payloads[0] == payloads[1]
+
+
+def test_a_map_frame_tilted_with_the_camera_shows_as_floor_tilt(half_explored_home):
+    """The builder measures how far the floor leans in its map frame: level odometry gives about 0,
+    a frame that kept the hand-held camera's 0.08 rad pitch gives 4.6 degrees (the node warns)."""
+    import dataclasses
+    import math
+
+    half_explored_home.builder.update(1)
+    level = half_explored_home.builder.floor_tilt_rad
+    c, s = math.cos(0.08), math.sin(0.08)
+    tilt = np.eye(4)
+    tilt[:3, :3] = [[c, 0.0, s], [0.0, 1.0, 0.0], [-s, 0.0, c]]
+    builder = SceneGraphBuilder(SceneGraphConfig(), load_labelspace())
+    for frame in half_explored_home.frames:
+        builder.integrate(dataclasses.replace(frame, T_map_optical=tilt @ frame.T_map_optical))
+    builder.update(1)
+    assert level is not None and math.degrees(level) < 0.5
+    assert builder.floor_tilt_rad is not None and abs(math.degrees(builder.floor_tilt_rad) - 4.58) < 0.5
