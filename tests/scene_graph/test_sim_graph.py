@@ -1,9 +1,12 @@
 """Objects, rooms and frontiers from simulated tours, scored against the home's ground truth."""
 
 import numpy as np
+import pytest
 
 from localnav_ros.scene_graph import SceneGraphBuilder, SceneGraphConfig, from_dsg_bytes, load_labelspace, to_dsg_bytes
-from localnav_ros.scene_graph.evaluation import score
+from localnav_ros.scene_graph.evaluation import render_tour, score, tour_poses
+
+from .conftest import SIM_CAMERA
 
 
 def test_explored_home_objects_meet_the_recall_precision_and_centroid_targets(explored_home):
@@ -97,3 +100,21 @@ def test_a_map_frame_tilted_with_the_camera_shows_as_floor_tilt(half_explored_ho
     builder.update(1)
     assert level is not None and math.degrees(level) < 0.5
     assert builder.floor_tilt_rad is not None and abs(math.degrees(builder.floor_tilt_rad) - 4.58) < 0.5
+
+
+@pytest.mark.parametrize("radius_m, joined", [(SceneGraphConfig().traversed_radius_m, True), (0.2, False)])
+def test_a_hand_held_camera_standing_at_the_start_joins_the_floor_it_sees(radius_m, joined):
+    """A camera at 1.5 m, 0.08 rad down, first sees the obstacle band 0.37 m ahead. The column carved
+    under it must reach that far, or the place it stands on is an island: from the first frame the
+    navigator could reach nothing (explore() unreachable, no frontier). The default does, in every room."""
+    from localnav_ros.navigation.navigator_goals import FreeSpace
+    from localnav_ros.sim.home import generate_home
+
+    home = generate_home(1, n_rooms=4)
+    for room in home.rooms:
+        pose = tour_poses(home, [room.id], spin_views=1, height_m=1.5, pitch_down_rad=0.08)[0]
+        builder = SceneGraphBuilder(SceneGraphConfig(traversed_radius_m=radius_m), load_labelspace())
+        builder.integrate(next(iter(render_tour(home, [pose], SIM_CAMERA, seed=1))))
+        graph = builder.update(1)
+        reachable = FreeSpace(graph, tuple(pose[:3, 3]), 1.5).path_to_place_m
+        assert (len(reachable) > 0.9 * len(graph.places)) == joined, (room.id, len(reachable), len(graph.places))
