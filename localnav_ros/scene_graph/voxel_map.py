@@ -156,7 +156,8 @@ class VoxelMap:
         steps = max(int(np.ceil(np.linalg.norm(camera_m - start) / cfg.voxel_size_m)), 1)
         path = start + np.linspace(0.0, 1.0, steps + 1)[:, None] * (camera_m - start)
         centres = np.unique(np.floor(path / cfg.voxel_size_m).astype(np.int32), axis=0)
-        keys = np.unique((centres[:, None, :] + self._body_offsets[None, :, :]).reshape(-1, 3), axis=0)
+        # Overlapping columns repeat voxels; integrate() writes each repeat the same value.
+        keys = (centres[:, None, :] + self._body_offsets[None, :, :]).reshape(-1, 3)
         return [keys[:, axis].astype(np.int32) for axis in range(3)]
 
     def _vote(self, flat: np.ndarray, labels: np.ndarray) -> None:
