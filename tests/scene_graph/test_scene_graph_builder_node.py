@@ -82,3 +82,37 @@ def test_node_without_camera_info_waits_and_warns_once(caplog):
     assert node.builder.map.frames_integrated == 0 and updates == []
     assert node.frames.drops["no_camera_info"] == 8
     assert sum("no camera_info yet" in r.getMessage() for r in caplog.records) == 1
+
+
+def test_node_warns_once_when_the_odometry_frame_is_not_level(caplog):
+    """A level camera 1 m above a floor, reported by odometry as pitched 0.1 rad down: the floor leans
+    5.7 degrees in odom, and the node says which ZED setting levels it; reported level, it is quiet."""
+    floor = load_labelspace().index("floor")
+    rows = np.arange(H)[:, None] + 0.5 - 24.0
+    depth = np.where(rows > 0, 1.0 * 50.0 / np.maximum(rows, 1e-6), np.inf).repeat(W, axis=1).astype(np.float32)
+    labels = np.where(rows > 0, floor, 0).repeat(W, axis=1).astype(np.uint16)
+
+    def warnings(pitch_rad):
+        runtime = InProcessRuntime()
+        SceneGraphBuilderNode(runtime, rate_hz=2.0)
+        runtime.publish("/tf_static", tf_static(), 0)
+        c, s = np.cos(pitch_rad), np.sin(pitch_rad)
+        q = matrix_to_quat(np.array([[c, 0.0, s], [0.0, 1.0, 0.0], [-s, 0.0, c]]))
+        for k in range(1, 9):
+            stamp = k * S // 10
+            pose = make("geometry_msgs/msg/Pose", position=make("geometry_msgs/msg/Point", z=1.0),
+                        orientation=make("geometry_msgs/msg/Quaternion", x=q[0], y=q[1], z=q[2], w=q[3]))
+            runtime.publish("/zed/zed_node/rgb/color/rect/camera_info", camera_info(stamp), stamp)
+            runtime.publish("/zed/zed_node/odom", make("nav_msgs/msg/Odometry", header=header(stamp, "odom"),
+                            child_frame_id="zed_camera_link", pose=make("geometry_msgs/msg/PoseWithCovariance", pose=pose)), stamp)
+            optical = header(stamp, "zed_left_camera_frame_optical")
+            runtime.publish("/zed/zed_node/depth/depth_registered", numpy_to_image(depth, "32FC1", optical), stamp)
+            runtime.publish("/localnav/semantics", numpy_to_image(labels, "mono16", optical), stamp)
+        caplog.clear()
+        with caplog.at_level(logging.WARNING):
+            runtime.spin_until(3 * S)
+        return [r.getMessage() for r in caplog.records if "tilted" in r.getMessage()]
+
+    assert warnings(0.0) == []
+    tilted = warnings(0.1)
+    assert len(tilted) == 1 and "set_gravity_as_origin" in tilted[0] and "5." in tilted[0]
