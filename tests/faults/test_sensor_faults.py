@@ -261,8 +261,11 @@ def vio_reset() -> tuple[GraphRun, list[Item], np.ndarray]:
 
 def test_a_vio_reset_to_identity_resets_the_map_and_builds_it_again_in_the_new_frame(clean, vio_reset):
     run, items, T_new_old = vio_reset
-    # The new map holds only what is seen after the reset: the goal's room, from where it stands.
-    assert_graph_survived(run, items, rooms=1, heading=False)
+    # The new map holds what is seen after the reset: both rooms again, where the clean map has them.
+    assert_graph_survived(run, items, rooms=2, heading=False)
+    clean_rooms = np.array([r.position_m for r in clean.graph().rooms.values()]) @ T_new_old[:3, :3].T + T_new_old[:3, 3]
+    for room in run.graph().rooms.values():
+        assert np.min(np.linalg.norm(clean_rooms[:, :2] - np.array(room.position_m[:2]), axis=1)) < 0.5
     # jump_reset_frames = 3: two frames are held back as jumps, the third re-anchors the map.
     assert run.builder.builder.frame_counts == {"integrated": FRAMES - 3, "pose_jump": 2, "reset_after_jump": 1}
     assert any(len(u.deleted_nodes) for u in run.updates), "the old graph's nodes are reported deleted"
