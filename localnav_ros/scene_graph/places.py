@@ -20,6 +20,7 @@ from localnav_ros.scene_graph.voxel_map import VoxelMap
 
 _CELL_BITS = 18
 _CELL_OFFSET = 1 << (_CELL_BITS - 1)
+_TILT_SAMPLES = 4096
 
 
 @dataclass(frozen=True)
@@ -86,15 +87,17 @@ def estimate_floor_z(vmap: VoxelMap, occupied: np.ndarray, labels: np.ndarray, f
 def floor_tilt_rad(vmap: VoxelMap, occupied: np.ndarray, labels: np.ndarray, floor_label: int | None,
                    floor_z_m: float) -> float | None:
     """Tilt of the floor against the map's xy plane: a plane fitted through the floor-labelled voxels
-    within half a metre of floor_z_m (another storey stays out). None when fewer than 200 of them, or
-    less than 2 m of floor along either axis, make the fit unreliable.
+    within half a metre of floor_z_m (another storey stays out), at most _TILT_SAMPLES of them spread
+    evenly (it runs with every update). None when fewer than 200 of them, or less than 2 m of floor
+    along either axis, make the fit unreliable.
 
     Everything at floor level assumes a level map frame; a tilt beyond a degree or two means the
     odometry's frame is not levelled by gravity, and the far floor is turning into obstacles.
     """
     if floor_label is None:
         return None
-    xyz = vmap.centers_m(occupied[labels == floor_label])
+    floor = occupied[labels == floor_label]
+    xyz = vmap.centers_m(floor[:: max(len(floor) // _TILT_SAMPLES, 1)])
     xyz = xyz[np.abs(xyz[:, 2] - floor_z_m) <= 0.5]
     if len(xyz) < 200 or np.ptp(xyz[:, :2], axis=0).min() < 2.0:
         return None
