@@ -32,9 +32,12 @@ def tf_static():
     ])
 
 
-def odometry(stamp_ns):
+def odometry(stamp_ns, pitch_rad=0.0):
+    """zed_camera_link 1 m above the odom origin, looking along x, pitched pitch_rad down."""
+    c, s = np.cos(pitch_rad), np.sin(pitch_rad)
+    q = matrix_to_quat(np.array([[c, 0.0, s], [0.0, 1.0, 0.0], [-s, 0.0, c]]))
     pose = make("geometry_msgs/msg/Pose", position=make("geometry_msgs/msg/Point", z=1.0),
-                orientation=make("geometry_msgs/msg/Quaternion", w=1.0))
+                orientation=make("geometry_msgs/msg/Quaternion", x=q[0], y=q[1], z=q[2], w=q[3]))
     return make("nav_msgs/msg/Odometry", header=header(stamp_ns, "odom"), child_frame_id="zed_camera_link",
                 pose=make("geometry_msgs/msg/PoseWithCovariance", pose=pose))
 
@@ -96,15 +99,10 @@ def test_node_warns_once_when_the_odometry_frame_is_not_level(caplog):
         runtime = InProcessRuntime()
         SceneGraphBuilderNode(runtime, rate_hz=2.0)
         runtime.publish("/tf_static", tf_static(), 0)
-        c, s = np.cos(pitch_rad), np.sin(pitch_rad)
-        q = matrix_to_quat(np.array([[c, 0.0, s], [0.0, 1.0, 0.0], [-s, 0.0, c]]))
         for k in range(1, 9):
             stamp = k * S // 10
-            pose = make("geometry_msgs/msg/Pose", position=make("geometry_msgs/msg/Point", z=1.0),
-                        orientation=make("geometry_msgs/msg/Quaternion", x=q[0], y=q[1], z=q[2], w=q[3]))
             runtime.publish("/zed/zed_node/rgb/color/rect/camera_info", camera_info(stamp), stamp)
-            runtime.publish("/zed/zed_node/odom", make("nav_msgs/msg/Odometry", header=header(stamp, "odom"),
-                            child_frame_id="zed_camera_link", pose=make("geometry_msgs/msg/PoseWithCovariance", pose=pose)), stamp)
+            runtime.publish("/zed/zed_node/odom", odometry(stamp, pitch_rad), stamp)
             optical = header(stamp, "zed_left_camera_frame_optical")
             runtime.publish("/zed/zed_node/depth/depth_registered", numpy_to_image(depth, "32FC1", optical), stamp)
             runtime.publish("/localnav/semantics", numpy_to_image(labels, "mono16", optical), stamp)

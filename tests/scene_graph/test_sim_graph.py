@@ -1,10 +1,15 @@
 """Objects, rooms and frontiers from simulated tours, scored against the home's ground truth."""
 
+import dataclasses
+import math
+
 import numpy as np
 import pytest
 
+from localnav_ros.navigation.navigator_goals import FreeSpace
 from localnav_ros.scene_graph import SceneGraphBuilder, SceneGraphConfig, from_dsg_bytes, load_labelspace, to_dsg_bytes
 from localnav_ros.scene_graph.evaluation import render_tour, score, tour_poses
+from localnav_ros.sim.home import generate_home
 
 from .conftest import SIM_CAMERA
 
@@ -86,9 +91,6 @@ def test_the_same_frames_give_byte_identical_graphs(explored_home):
 def test_a_map_frame_tilted_with_the_camera_shows_as_floor_tilt(half_explored_home):
     """The builder measures how far the floor leans in its map frame: level odometry gives about 0,
     a frame that kept the hand-held camera's 0.08 rad pitch gives 4.6 degrees (the node warns)."""
-    import dataclasses
-    import math
-
     half_explored_home.builder.update(1)
     level = half_explored_home.builder.floor_tilt_rad
     c, s = math.cos(0.08), math.sin(0.08)
@@ -107,9 +109,6 @@ def test_a_hand_held_camera_standing_at_the_start_joins_the_floor_it_sees(radius
     """A camera at 1.5 m, 0.08 rad down, first sees the obstacle band 0.37 m ahead. The column carved
     under it must reach that far, or the place it stands on is an island: from the first frame the
     navigator could reach nothing (explore() unreachable, no frontier). The default does, in every room."""
-    from localnav_ros.navigation.navigator_goals import FreeSpace
-    from localnav_ros.sim.home import generate_home
-
     home = generate_home(1, n_rooms=4)
     for room in home.rooms:
         pose = tour_poses(home, [room.id], spin_views=1, height_m=1.5, pitch_down_rad=0.08)[0]

@@ -4,7 +4,7 @@ import math
 
 import numpy as np
 
-from localnav_ros.geometry import invert
+from localnav_ros.geometry import invert, make_transform
 from localnav_ros.sim.agents import BodyPose
 from localnav_ros.sim.odometry import NO_DRIFT, VioConfig, VioOdometry
 
@@ -76,8 +76,6 @@ def test_out_of_order_poses_are_rejected():
 def test_odom_frame_is_level_for_a_pitched_camera():
     """The ZED's odom frame is gravity-aligned: a camera pitched down keeps its pitch in the odometry,
     and a level walk stays at one height (a frame tilted with the camera makes the floor climb)."""
-    from localnav_ros.geometry import make_transform
-
     c, s = math.cos(0.08), math.sin(0.08)
     pitch_down = make_transform(np.array([[c, 0.0, s], [0.0, 1.0, 0.0], [-s, 0.0, c]]), (0.0, 0.0, 1.5))
     poses = [BodyPose(1.0 + 0.1 * k, 2.0, 0.7).matrix() @ pitch_down for k in range(30)]
