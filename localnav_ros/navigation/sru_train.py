@@ -49,7 +49,7 @@ class TrainConfig:
     vae_batch: int = 128
     vae_lr: float = 1e-3
     vae_kl_weight: float = 1e-3
-    bc_epochs: tuple[int, ...] = (30, 6, 6, 6)
+    bc_epochs: tuple[int, ...] = (120, 25, 25, 25)
     bc_batch: int = 32
     bc_lr: float = 1e-3
     # Noise on the velocity and last-command entries of the state while cloning: expert commands
