@@ -333,6 +333,10 @@ class Navigator:
             task.explored_rooms.add(action.target)
         task.history.append(entry)
         logger.info("task %s: %s", task.task_id, entry.line())
+        if self.config.mode is NavigatorMode.ROBOT and entry.outcome is not Outcome.REACHED:
+            # The planner keeps driving to a failed goal (a blocked one it turns on the spot for)
+            # until told otherwise: a goal where the robot stands holds it still while the decider thinks.
+            out.append(PointGoalOut(now_ns, PoseGoal(*self._pose)))
         self._action = None
         self._request(now_ns, out)
 

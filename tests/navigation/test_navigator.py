@@ -12,7 +12,7 @@ from dataclasses import replace
 import pytest
 
 from localnav_ros.navigation.navigator import Navigator
-from localnav_ros.navigation.navigator_config import NavigatorConfig
+from localnav_ros.navigation.navigator_config import NavigatorConfig, NavigatorMode
 from localnav_ros.navigation.navigator_types import (
     DecisionIn,
     DecisionRequestOut,
@@ -20,6 +20,7 @@ from localnav_ros.navigation.navigator_types import (
     OperatorCommand,
     OperatorCommandOut,
     PointGoalOut,
+    PoseGoal,
     StatusOut,
 )
 from localnav_ros.navigation.sru_controller import PlannerState
@@ -338,9 +339,20 @@ def test_a_goal_is_re_sent_to_stay_fresh_and_fails_after_its_timeout():
     for _ in range(13):
         run.advance(1.0)
         run.feed(run.nav.tick(run.now))
-    goals = run.all(PointGoalOut)
-    assert len(goals) == 3 and len({g.goal for g in goals}) == 1
+    *sent, stop = run.all(PointGoalOut)
+    assert len(sent) == 3 and len({g.goal for g in sent}) == 1
     assert run.last(DecisionRequestOut).history == ("navigate(O(12)): failed (timed out)",)
+    # The planner is then held where the robot stands while the decider thinks.
+    assert stop.goal == PoseGoal((0.0, 0.0, 0.5), 0.0) and stop.stamp_ns == run.last(DecisionRequestOut).stamp_ns
+
+
+def test_a_handheld_navigator_sends_no_stop_goal_when_a_step_ends():
+    run = Run(NavigatorConfig(mode=NavigatorMode.HANDHELD, goal_timeout_s=12.0, goal_resend_s=5.0))
+    run.decide("navigate", "12")
+    for _ in range(13):
+        run.advance(1.0)
+        run.feed(run.nav.tick(run.now))
+    assert len({g.goal for g in run.all(PointGoalOut)}) == 1
 
 
 def test_a_silent_decider_counts_as_an_invalid_answer():
