@@ -13,7 +13,7 @@ from localnav_ros.navigation.sru_model import DEFAULT_WEIGHTS, SruPlanner
 from localnav_ros.navigation.sru_rollout import RolloutConfig, SimWorld, run_episode, sample_episodes
 
 UNSEEN_HOME_SEED = 100_000  # the sim validation split: neither a training nor a benchmark home
-EPISODE_SEED = 2
+EPISODE_SEED = 1
 
 
 @pytest.mark.slow
