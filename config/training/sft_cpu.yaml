@@ -5,8 +5,8 @@
 # LoRA r16 fp32 reaches on 2 idle cores (team toolchain notes) that is about 18 minutes. Measured on
 # a machine shared by 7 jobs (load 7-9 on 2 cores): 3 steps of 4 sequences, 7548 tokens, in
 # 1534 s (4.9 tok/s): on such a machine no CPU profile finishes in an hour.
-# Measured later with one torch thread while the other core ran a training job: 35 tok/s on
-# 630-token sequences (LoRA r16 all-linear, fp32), so 100 steps take about an hour on one core.
+# scripts/bench_sft.py on the idle machine: 34.8 tok/s with 1 torch thread, 45.6 with 2, so the
+# 100 steps take about 60 or 46 minutes.
 base_model: embedded
 vision: false
 lora:
