@@ -10,6 +10,7 @@ the raw sensor streams, can be recorded into an output bag.
 from __future__ import annotations
 
 import logging
+import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -69,7 +70,8 @@ class _Leg:
     start_path_m: float
     start_collisions: int
     tokens: list[int] = field(default_factory=list)
-    seconds: list[float] = field(default_factory=list)
+    prompt_seconds: list[float] = field(default_factory=list)
+    generation_seconds: list[float] = field(default_factory=list)
     navigated: list[int] = field(default_factory=list)
     result: EpisodeMetrics | None = None
 
@@ -104,6 +106,7 @@ class TaskRun:
         self._episodes = {leg.episode_id: leg for leg in task.legs}
         self._open: dict[str, _Leg] = {}
         self.results: list[EpisodeMetrics] = []
+        self._wall_mark = 0.0  # set by run(): a goal's wall-clock runtime runs from the previous goal's end
         self.runtime.subscribe("/localnav/status", self._on_status)
         self.runtime.subscribe("/localnav/decision", self._on_decision)
         task_pub = self.graph["navigator"].create_publisher("localnav_msgs/msg/Task", "/localnav/task", 10)
@@ -122,7 +125,8 @@ class TaskRun:
         if leg is None:
             return
         leg.tokens.append(int(msg.prompt_tokens) + int(msg.generated_tokens))
-        leg.seconds.append(float(msg.prompt_seconds) + float(msg.generation_seconds))
+        leg.prompt_seconds.append(float(msg.prompt_seconds))
+        leg.generation_seconds.append(float(msg.generation_seconds))
         if msg.valid and msg.action == "navigate":
             leg.navigated.append(int(msg.argument))
 
@@ -139,17 +143,21 @@ class TaskRun:
             geodesic = route_length_m(shortest_route(self.home, self.sim.grids, leg.start, leg.episode.view_points_m))
         except SimError:  # no goal view point is reachable from where the leg started: SPL is 0 anyway
             geodesic = float("inf")
+        now = time.monotonic()
         leg.result = episode_metrics(
             task_id, leg.episode.goal_text, success, geodesic, self.sim.path_length_m - leg.start_path_m,
-            query_tokens=leg.tokens, query_seconds=leg.seconds, navigated_object_ids=leg.navigated,
-            collisions=self.sim.collisions - leg.start_collisions,
+            query_tokens=leg.tokens, query_prompt_seconds=leg.prompt_seconds,
+            query_generation_seconds=leg.generation_seconds, navigated_object_ids=leg.navigated,
+            collisions=self.sim.collisions - leg.start_collisions, runtime_s=now - self._wall_mark,
         )
+        self._wall_mark = now
         self.results.append(leg.result)
         del self._open[task_id]
         _log.info("%s %r: %s in %d queries", task_id, leg.episode.goal_text, "success" if success else "failure", len(leg.tokens))
 
     def run(self, on_progress: Callable[[int], None] | None = None) -> list[EpisodeMetrics]:
         """Spin until every goal has ended or run out of time; returns one metrics entry per goal."""
+        self._wall_mark = time.monotonic()
         limit_ns = self.runtime.now_ns + int(self.config.max_leg_s * 1e9) * len(self.task.legs)
         done = 0
         while len(self.results) < len(self.task.legs) and self.runtime.now_ns < limit_ns:

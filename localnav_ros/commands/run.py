@@ -40,21 +40,26 @@ def add_run_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--rerun", type=Path, help="also write a rerun recording (.rrd) of the run")
 
 
-def decider_overrides(args: argparse.Namespace) -> dict:
-    overrides: dict = {"backend": args.decider}
-    if args.model:
-        overrides["llama_cpp.model_path"] = args.model
-    if args.lora:
-        overrides["llama_cpp.lora_path"] = args.lora
+def decider_overrides(decider: str, model: str = "", lora: str = "") -> dict:
+    """vlm_decider parameter overrides: the backend, and for llama_cpp a model and adapter GGUF."""
+    overrides: dict = {"backend": decider}
+    if model:
+        overrides["llama_cpp.model_path"] = model
+    if lora:
+        overrides["llama_cpp.lora_path"] = lora
     return overrides
 
 
-def run_tasks(tasks: list, args: argparse.Namespace, platform: str) -> dict:
-    """Run every (home, task) pair, recording outputs; returns the summary.json content."""
-    config = RunConfig(platform=platform, mode=args.mode, decider=decider_overrides(args),
-                       navigator={"max_queries": args.max_queries}, max_leg_s=args.max_leg_s, seed=args.seed)
-    args.out.mkdir(parents=True, exist_ok=True)
-    bag_path = args.out / "outputs.mcap"
+def run_config(args: argparse.Namespace, platform: str) -> RunConfig:
+    """The RunConfig that run and eval's options describe."""
+    return RunConfig(platform=platform, mode=args.mode, decider=decider_overrides(args.decider, args.model, args.lora),
+                     navigator={"max_queries": args.max_queries}, max_leg_s=args.max_leg_s, seed=args.seed)
+
+
+def run_tasks(tasks: list, config: RunConfig, out: Path, rerun_path: Path | None = None) -> dict:
+    """Run every (home, task) pair, recording outputs into out; returns the summary.json content."""
+    out.mkdir(parents=True, exist_ok=True)
+    bag_path = out / "outputs.mcap"
     if bag_path.exists():
         bag_path.unlink()
     results = []
@@ -66,10 +71,10 @@ def run_tasks(tasks: list, args: argparse.Namespace, platform: str) -> dict:
             def taps(runtime):
                 nonlocal rerun
                 Recorder(runtime, writer, OUTPUT_TOPICS)
-                if args.rerun is not None:
+                if rerun_path is not None:
                     from localnav_ros.viz import attach_rerun
 
-                    rerun = attach_rerun(runtime, args.rerun)
+                    rerun = attach_rerun(runtime, rerun_path)
 
             run = TaskRun(home, task, config, taps=taps, start_ns=start_ns)
             task_results = run.run(on_progress=bar.update)
@@ -80,7 +85,7 @@ def run_tasks(tasks: list, args: argparse.Namespace, platform: str) -> dict:
     if rerun is not None:
         rerun.close()
     content = summary(results)
-    (args.out / "summary.json").write_text(json.dumps(content, indent=2) + "\n")
+    (out / "summary.json").write_text(json.dumps(content, indent=2) + "\n")
     return content
 
 
@@ -104,6 +109,6 @@ def run(args: argparse.Namespace) -> int:
     else:
         tasks = episode_tasks(args.split, args.episodes, args.seed)
         platform = args.platform or "handheld"
-    content = run_tasks(tasks, args, platform)
+    content = run_tasks(tasks, run_config(args, platform), args.out, args.rerun)
     print_summary(content, args.out)
     return 0

@@ -75,7 +75,8 @@ class EpisodeRun:
         self,
         *,
         query_tokens: Sequence[int] = (),
-        query_seconds: Sequence[float] = (),
+        query_prompt_seconds: Sequence[float] = (),
+        query_generation_seconds: Sequence[float] = (),
         navigated_object_ids: Sequence[int] = (),
         strict: bool = False,
     ) -> EpisodeMetrics:
@@ -87,7 +88,8 @@ class EpisodeRun:
             self.episode.geodesic_m,
             self.path_length_m,
             query_tokens=query_tokens,
-            query_seconds=query_seconds,
+            query_prompt_seconds=query_prompt_seconds,
+            query_generation_seconds=query_generation_seconds,
             navigated_object_ids=navigated_object_ids,
             collisions=self.agent.collisions,
         )

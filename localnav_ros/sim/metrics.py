@@ -14,7 +14,10 @@ import numpy as np
 
 from localnav_ros.sim.errors import SimError
 
-AGGREGATED = ("success", "spl", "queries", "repeats", "tokens_per_query", "decision_seconds", "path_length_m", "collisions")
+AGGREGATED = (
+    "success", "spl", "queries", "repeats", "tokens_per_query", "decision_seconds", "path_length_m", "collisions",
+    "runtime_s",
+)
 
 
 def spl(success: bool, shortest_m: float, path_m: float) -> float:
@@ -59,6 +62,9 @@ class EpisodeMetrics:
     path_length_m: float
     collisions: int
     geodesic_m: float
+    prompt_seconds: float
+    generation_seconds: float
+    runtime_s: float
 
     def to_dict(self) -> dict:
         """A JSON-ready dict."""
@@ -73,15 +79,23 @@ def episode_metrics(
     path_length_m: float,
     *,
     query_tokens: Sequence[int] = (),
-    query_seconds: Sequence[float] = (),
+    query_prompt_seconds: Sequence[float] = (),
+    query_generation_seconds: Sequence[float] = (),
     navigated_object_ids: Sequence[int] = (),
     collisions: int = 0,
+    runtime_s: float = 0.0,
 ) -> EpisodeMetrics:
-    """Metrics of one episode from its raw record: one entry of query_tokens / query_seconds per VLM
-    query (tokens = prompt + generated), the objects navigate() was called on, in order."""
-    if len(query_tokens) != len(query_seconds):
-        raise SimError(f"{len(query_tokens)} token counts but {len(query_seconds)} decision times; give one of each per query")
+    """Metrics of one episode from its raw record: one entry of query_tokens (prompt + generated),
+    query_prompt_seconds and query_generation_seconds per VLM query, the objects navigate() was
+    called on, in order, and the episode's wall-clock runtime (the paper's runtime per episode and
+    the prompt / generation shares of it)."""
     n = len(query_tokens)
+    if not len(query_prompt_seconds) == len(query_generation_seconds) == n:
+        raise SimError(
+            f"{n} token counts but {len(query_prompt_seconds)} prompt and {len(query_generation_seconds)} "
+            "generation times; give one of each per query",
+        )
+    seconds = np.add(query_prompt_seconds, query_generation_seconds)
     return EpisodeMetrics(
         episode_id=episode_id,
         goal=goal,
@@ -90,10 +104,13 @@ def episode_metrics(
         queries=n,
         repeats=count_repeats(navigated_object_ids),
         tokens_per_query=float(np.mean(query_tokens)) if n else 0.0,
-        decision_seconds=float(np.mean(query_seconds)) if n else 0.0,
+        decision_seconds=float(np.mean(seconds)) if n else 0.0,
         path_length_m=float(path_length_m),
         collisions=int(collisions),
         geodesic_m=float(geodesic_m),
+        prompt_seconds=float(np.sum(query_prompt_seconds)),
+        generation_seconds=float(np.sum(query_generation_seconds)),
+        runtime_s=float(runtime_s),
     )
 
 

@@ -7,6 +7,16 @@ functions that need them, so importing this package stays cheap; they come with 
 `training` extra: pip install 'localnav-ros[training]'.
 """
 
+from localnav_ros.training.ablation import (
+    AblationConfig,
+    AblationRow,
+    ablation_tables,
+    load_ablation,
+    missing_artifacts,
+    parse_shard,
+    row_episodes,
+    shard_dir,
+)
 from localnav_ros.training.checkpoint import CHECKPOINT_META, CheckpointMeta, git_revision, read_meta, write_meta
 from localnav_ros.training.config import (
     EMBEDDED_MODEL,
@@ -66,6 +76,8 @@ from localnav_ros.training.stages import ExportResult, chat_prompts, export_stag
 from localnav_ros.training.traces import MANIFEST_FILE, TraceManifest, TraceTap, collect_traces
 
 __all__ = [
+    "AblationConfig",
+    "AblationRow",
     "CHECKPOINT_META",
     "EMBEDDED_MODEL",
     "MANIFEST_FILE",
@@ -94,6 +106,7 @@ __all__ = [
     "TraceTap",
     "TrainingError",
     "ablation_table",
+    "ablation_tables",
     "aggregate",
     "brevity_reward",
     "build_policy",
@@ -113,6 +126,7 @@ __all__ = [
     "git_revision",
     "group_advantages",
     "kl_divergence",
+    "load_ablation",
     "load_gguf",
     "load_model_and_tokenizer",
     "load_traces",
@@ -120,19 +134,23 @@ __all__ = [
     "measure_quantizations",
     "measure_throughput",
     "merge_adapters",
+    "missing_artifacts",
     "navigation_reward",
     "outcome_scorer",
+    "parse_shard",
     "profile_table",
     "quant_table",
     "quantize_gguf",
     "quantize_stage",
     "read_meta",
     "resolve_base",
+    "row_episodes",
     "rl_stage",
     "run_grpo",
     "run_sft",
     "score_outcome",
     "sft_stage",
+    "shard_dir",
     "split_by_home",
     "to_chat_examples",
     "write_meta",

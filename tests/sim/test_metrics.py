@@ -35,11 +35,13 @@ def test_repeats_count_returns_to_visited_objects():
 
 def test_queries_tokens_and_latency_are_per_query_means():
     m = episode_metrics(
-        "e", "piano", True, 4.0, 8.0, query_tokens=[100, 300], query_seconds=[1.0, 2.0], navigated_object_ids=[2, 2], collisions=3
+        "e", "piano", True, 4.0, 8.0, query_tokens=[100, 300], query_prompt_seconds=[0.25, 0.5],
+        query_generation_seconds=[0.75, 1.5], navigated_object_ids=[2, 2], collisions=3, runtime_s=9.0,
     )
     assert (m.queries, m.repeats, m.tokens_per_query, m.decision_seconds, m.collisions) == (2, 1, 200.0, 1.5, 3)
+    assert (m.prompt_seconds, m.generation_seconds, m.runtime_s) == (0.75, 2.25, 9.0)
     with pytest.raises(SimError, match="one of each per query"):
-        episode_metrics("e", "piano", True, 4.0, 8.0, query_tokens=[1], query_seconds=[])
+        episode_metrics("e", "piano", True, 4.0, 8.0, query_tokens=[1], query_prompt_seconds=[1.0])
 
 
 def test_summary_has_one_entry_per_episode_and_the_means():
@@ -56,6 +58,9 @@ def test_summary_has_one_entry_per_episode_and_the_means():
         "decision_seconds",
         "path_length_m",
         "collisions",
+        "prompt_seconds",
+        "generation_seconds",
+        "runtime_s",
     }
     assert s["aggregate"]["spl"] == pytest.approx(0.25) and s["aggregate"]["episodes"] == 2
     with pytest.raises(SimError, match="no episode results"):
