@@ -12,23 +12,16 @@ invalid Decision carrying the reason, so the navigator retries or falls back ins
 
 from __future__ import annotations
 
-from typing import Any
-
 from localnav_ros.decider import (
     DeciderError,
-    DecisionInput,
     DecisionResult,
     config_from_parameters,
+    decision_input,
+    decision_message,
     make_backend,
     seed_for_request,
 )
-from localnav_ros.msgs import header, image_to_rgb, make
 from localnav_ros.runtime import Node, run_node
-
-
-def _image_or_none(msg: Any) -> Any:
-    """An RGB array, or None for the empty image a prompt carries when it has none."""
-    return image_to_rgb(msg) if int(msg.width) and int(msg.height) else None
 
 
 class VlmDeciderNode(Node):
@@ -51,15 +44,7 @@ class VlmDeciderNode(Node):
         self.get_logger().info(f"answering prompts with the {self.config.backend} backend")
 
     def on_prompt(self, msg) -> None:  # noqa: ANN001 - localnav_msgs/Prompt
-        inp = DecisionInput(
-            text=msg.text,
-            valid_object_ids=frozenset(int(i) for i in msg.valid_object_ids),
-            valid_room_ids=frozenset(int(i) for i in msg.valid_room_ids),
-            request_id=msg.request_id,
-            seed=seed_for_request(self.seed, msg.request_id),
-            image_rgb=_image_or_none(msg.image),
-            panorama_rgb=_image_or_none(msg.panorama),
-        )
+        inp = decision_input(msg, seed_for_request(self.seed, msg.request_id))
         try:
             result = self.backend.decide(inp)
         except DeciderError as error:
@@ -67,25 +52,7 @@ class VlmDeciderNode(Node):
             self.get_logger().error(f"request {msg.request_id!r}: {error}")
             result = DecisionResult("", "", "", False, str(error), 0, 0, 0.0, 0.0, self.config.backend)
         self.counts["valid" if result.valid else "invalid"] += 1
-        self.decision_pub.publish(self.to_msg(result, msg))
-
-    def to_msg(self, result: DecisionResult, prompt: Any) -> Any:
-        """The Decision message for `result`, answering `prompt`."""
-        return make(
-            "localnav_msgs/msg/Decision",
-            header=header(self.get_clock().now().nanoseconds, prompt.header.frame_id),
-            request_id=prompt.request_id,
-            raw_text=result.raw_text,
-            action=result.action,
-            argument=result.argument,
-            valid=result.valid,
-            invalid_reason=result.invalid_reason,
-            prompt_tokens=result.prompt_tokens,
-            generated_tokens=result.generated_tokens,
-            prompt_seconds=result.prompt_seconds,
-            generation_seconds=result.generation_seconds,
-            backend=result.backend,
-        )
+        self.decision_pub.publish(decision_message(result, msg, self.get_clock().now().nanoseconds))
 
 
 def main(args=None) -> None:  # noqa: ANN001 - ROS argv

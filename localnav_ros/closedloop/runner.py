@@ -52,6 +52,8 @@ class RunConfig:
         parameter_files: ROS parameter YAML files for every node (config/sim.yaml by default).
         max_leg_s: sim seconds one goal may take before it counts as failed.
         seed: seeds the depth noise, VIO and the decider's sampling.
+        external_decider: leave the vlm_decider node out; the caller answers /localnav/prompt
+            with /localnav/decision itself (the E-RLVR environment, training.sim_env).
     """
 
     platform: str = "handheld"
@@ -61,6 +63,7 @@ class RunConfig:
     parameter_files: tuple[Path, ...] = (CONFIG_DIR / "sim.yaml",)
     max_leg_s: float = 400.0
     seed: int = 0
+    external_decider: bool = False
 
 
 @dataclass
@@ -80,7 +83,8 @@ def build_graph(runtime: InProcessRuntime, sim: Simulation, config: RunConfig) -
     """The nodes of the closed loop on runtime: the simulator, then the graph a robot runs."""
     from nodes.simulator import SimulatorNode
 
-    names = ["scene_graph_builder", "prompt_composer", "vlm_decider", "navigator"]
+    deciders = [] if config.external_decider else ["vlm_decider"]
+    names = ["scene_graph_builder", "prompt_composer", *deciders, "navigator"]
     if config.mode == "lowlevel" and config.platform == "quadruped":
         names.append("sru_planner")
     overrides = {
@@ -106,7 +110,8 @@ class TaskRun:
         self._episodes = {leg.episode_id: leg for leg in task.legs}
         self._open: dict[str, _Leg] = {}
         self.results: list[EpisodeMetrics] = []
-        self._wall_mark = 0.0  # set by run(): a goal's wall-clock runtime runs from the previous goal's end
+        self._wall_mark = time.monotonic()  # a goal's wall-clock runtime runs from the previous goal's end
+        self.limit_ns = self.runtime.now_ns + int(config.max_leg_s * 1e9) * len(task.legs)
         self.runtime.subscribe("/localnav/status", self._on_status)
         self.runtime.subscribe("/localnav/decision", self._on_decision)
         task_pub = self.graph["navigator"].create_publisher("localnav_msgs/msg/Task", "/localnav/task", 10)
@@ -155,19 +160,27 @@ class TaskRun:
         del self._open[task_id]
         _log.info("%s %r: %s in %d queries", task_id, leg.episode.goal_text, "success" if success else "failure", len(leg.tokens))
 
-    def run(self, on_progress: Callable[[int], None] | None = None) -> list[EpisodeMetrics]:
-        """Spin until every goal has ended or run out of time; returns one metrics entry per goal."""
-        self._wall_mark = time.monotonic()
-        limit_ns = self.runtime.now_ns + int(self.config.max_leg_s * 1e9) * len(self.task.legs)
-        done = 0
-        while len(self.results) < len(self.task.legs) and self.runtime.now_ns < limit_ns:
-            self.runtime.spin_for(1.0)
-            if on_progress is not None and len(self.results) > done:
-                on_progress(len(self.results) - done)
-                done = len(self.results)
+    @property
+    def finished(self) -> bool:
+        """Every goal has ended (succeeded, failed, or out of time after finish_open_legs)."""
+        return len(self.results) == len(self.task.legs)
+
+    def finish_open_legs(self) -> None:
+        """Score every goal that has not ended as failed (it ran out of time)."""
         for leg_id in self._episodes:
             if not any(r.episode_id == leg_id for r in self.results):
                 leg = self._leg(leg_id)
                 if leg is not None:
                     self._finish(leg_id, leg, claimed=False)
+
+    def run(self, on_progress: Callable[[int], None] | None = None) -> list[EpisodeMetrics]:
+        """Spin until every goal has ended or run out of time; returns one metrics entry per goal."""
+        self._wall_mark = time.monotonic()
+        done = 0
+        while not self.finished and self.runtime.now_ns < self.limit_ns:
+            self.runtime.spin_for(1.0)
+            if on_progress is not None and len(self.results) > done:
+                on_progress(len(self.results) - done)
+                done = len(self.results)
+        self.finish_open_legs()
         return sorted(self.results, key=lambda r: list(self._episodes).index(r.episode_id))

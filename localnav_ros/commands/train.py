@@ -59,7 +59,8 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
 
     rl = verbs.add_parser("rl", help="E-RLVR (GRPO) in forked closed-loop episodes")
     rl.add_argument(
-        "--env", required=True, help="MODULE:FUNCTION, a factory seed -> BranchingEnv (the closed-loop runner's)",
+        "--env", default="localnav_ros.training.sim_env:new_episode",
+        help="MODULE:FUNCTION, a factory seed -> BranchingEnv (default: the simulator's train-split episodes)",
     )
     rl.add_argument("--config", type=Path, default=CONFIG_DIR / "rl_cpu.yaml")
     rl.add_argument("--reward", type=Path, default=CONFIG_DIR / "reward.yaml")

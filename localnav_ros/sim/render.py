@@ -95,6 +95,10 @@ class LineOfSight:
         self._instance = np.append(home.triangle_instance, 0).astype(np.int64)
         self._miss = len(home.triangles)
 
+    def __deepcopy__(self, memo: dict) -> LineOfSight:
+        """Itself: it is read-only once built (and open3d's scene cannot be copied), so forks share it."""
+        return self
+
     def first_instance(self, origins_m: np.ndarray, targets_m: np.ndarray) -> np.ndarray:
         """Instance id (0 = structure or nothing) first hit on each segment origin -> target (N,),
         counting hits up to just past the target."""
@@ -162,6 +166,10 @@ class Renderer:
         self._grid_rows = np.arange((h - 1) // s + 2) * s
         gr, gc = np.meshgrid(self._grid_rows, self._grid_cols, indexing="ij")
         self._grid_dirs = self._dirs(gr.ravel(), gc.ravel())
+
+    def __deepcopy__(self, memo: dict) -> Renderer:
+        """Itself: it is read-only once built (and open3d's scene cannot be copied), so forks share it."""
+        return self
 
     def _cast_rays(self, origin: np.ndarray, R: np.ndarray, dirs_optical: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         rays = np.empty((len(dirs_optical), 6), np.float32)

@@ -1,0 +1,51 @@
+"""A Prompt message to a DecisionInput, and a DecisionResult back to the Decision message.
+
+The decider node and anything else that answers /localnav/prompt (the E-RLVR environment,
+which plays the decider's part) build the same input and the same message from these.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+from localnav_ros.decider.types import DecisionInput, DecisionResult
+from localnav_ros.msgs import header, image_to_rgb, make
+
+__all__ = ["decision_input", "decision_message"]
+
+
+def _image_or_none(msg: Any) -> Any:
+    """An RGB array, or None for the empty image a prompt carries when it has none."""
+    return image_to_rgb(msg) if int(msg.width) and int(msg.height) else None
+
+
+def decision_input(prompt: Any, seed: int) -> DecisionInput:
+    """The DecisionInput of a localnav_msgs/Prompt, sampled with seed."""
+    return DecisionInput(
+        text=prompt.text,
+        valid_object_ids=frozenset(int(i) for i in prompt.valid_object_ids),
+        valid_room_ids=frozenset(int(i) for i in prompt.valid_room_ids),
+        request_id=prompt.request_id,
+        seed=seed,
+        image_rgb=_image_or_none(prompt.image),
+        panorama_rgb=_image_or_none(prompt.panorama),
+    )
+
+
+def decision_message(result: DecisionResult, prompt: Any, stamp_ns: int) -> Any:
+    """The localnav_msgs/Decision that answers prompt with result, stamped stamp_ns."""
+    return make(
+        "localnav_msgs/msg/Decision",
+        header=header(stamp_ns, prompt.header.frame_id),
+        request_id=prompt.request_id,
+        raw_text=result.raw_text,
+        action=result.action,
+        argument=result.argument,
+        valid=result.valid,
+        invalid_reason=result.invalid_reason,
+        prompt_tokens=result.prompt_tokens,
+        generated_tokens=result.generated_tokens,
+        prompt_seconds=result.prompt_seconds,
+        generation_seconds=result.generation_seconds,
+        backend=result.backend,
+    )

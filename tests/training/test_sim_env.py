@@ -1,0 +1,66 @@
+"""The closed-loop simulator as the GRPO environment: prompts, independent forks, ground-truth outcomes."""
+
+from __future__ import annotations
+
+import pytest
+
+from localnav_ros.decider import DeciderConfig, decision_input, make_backend
+from localnav_ros.training import GrpoConfig, RewardConfig, TrainingError, build_policy, outcome_scorer, run_grpo
+from localnav_ros.training.grpo import Completion
+from localnav_ros.training.sim_env import SimEpisodeEnv, new_episode
+
+pytestmark = pytest.mark.slow  # each test runs the whole graph in a simulated home
+
+
+def teacher_answer(env: SimEpisodeEnv) -> Completion:
+    """What the scripted teacher answers the waiting prompt with."""
+    answer = make_backend(DeciderConfig(backend="teacher")).decide(decision_input(env._prompt, 1)).raw_text
+    return Completion(answer, 40)
+
+
+def test_the_teacher_solves_an_episode_and_each_outcome_is_the_ground_truth():
+    env = new_episode(0)
+    assert "refrigerator" in env.prompt()
+    outcomes = []
+    while not env.finished():
+        outcomes.append(env.execute(teacher_answer(env)))
+    assert [o.episode_state for o in outcomes] == ["running"] * (len(outcomes) - 1) + ["success"]
+    assert outcomes[0].new_nodes > 50 and not outcomes[0].goal_in_graph_before  # the first look-around maps a room
+    found = next(i for i, o in enumerate(outcomes) if o.goal_in_graph_after)
+    assert all(o.goal_in_graph_before for o in outcomes[found + 1:])
+    assert outcomes[-1].distance_after_m < 1.0  # done() where the simulator scores success
+    assert env.run.results[0].success and env.run.results[0].queries == len(outcomes)
+    with pytest.raises(TrainingError, match="has ended"):
+        env.prompt()
+
+
+def test_a_fork_runs_apart_from_its_parent():
+    env = new_episode(0)
+    prompt = env.prompt()
+    branch = env.fork()
+    stopped = branch.execute(Completion("<ACTION> done() </ACTION>", 8))
+    assert stopped.episode_state == "failure" and branch.finished()  # done() at the start fails
+    assert not env.finished() and env.prompt() == prompt and env.run.results == []
+    garbled = env.fork().execute(Completion("no action here", 3))
+    assert garbled.episode_state == "running" and not garbled.goal_in_graph_after  # an invalid answer is asked again
+    explored = env.execute(teacher_answer(env))
+    assert explored.episode_state == "running" and explored.new_nodes > 0 and env.prompt() != prompt
+
+
+def test_an_episode_with_more_than_one_goal_is_refused():
+    from localnav_ros.closedloop.scenarios import scenario
+
+    home, task = scenario("handheld_four_targets").build(0)
+    with pytest.raises(TrainingError, match="4 goals"):
+        SimEpisodeEnv(home, task)
+
+
+def test_one_grpo_step_in_the_simulator(tiny_model, tiny_tokenizer, tmp_path):
+    config = GrpoConfig(steps=1, group_size=2, max_new_tokens=8, seed=0)
+    policy = build_policy(tiny_model, config)
+    result = run_grpo(config, policy, tiny_tokenizer, new_episode, outcome_scorer(RewardConfig()), tmp_path / "rl")
+    stat = result.stats[0]
+    # a tiny random model never writes an action: every completion is invalid, the episode runs on,
+    # and only the brevity term (8 tokens <= the 32-token target) is earned: 0.25 * 1
+    assert stat.mean_reward == pytest.approx(0.25) and stat.mean_tokens <= 8
+    assert (result.adapter_dir / "adapter_config.json").is_file()
