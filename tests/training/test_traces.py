@@ -2,7 +2,7 @@
 
 The slow tests share one real run: three episodes of the train split, one per home (seed 2:
 three of the smallest train homes, 4-5 rooms), through the whole in-process graph with the
-teacher backend. The decider node's to_msg is wrapped (the real one still runs) to see exactly
+teacher backend. The decider node's decision_message is wrapped (the real one still runs) to see exactly
 which Prompt each Decision answered. Which episodes the teacher wins changes as the teacher
 does, so the run's tests hold for any outcome; the fast tests drop a failed episode for sure.
 """
@@ -39,19 +39,19 @@ PNG_MAGIC = b"\x89PNG\r\n\x1a\n"
 @pytest.fixture(scope="module")
 def run(tmp_path_factory):
     """(folder, manifest, [(Prompt the decider received, Decision it published)]) of the real run."""
-    from nodes.vlm_decider import VlmDeciderNode
+    import nodes.vlm_decider as decider_node
 
     answered = []
-    original = VlmDeciderNode.to_msg
+    original = decider_node.decision_message
 
-    def recording(self, result, prompt):
-        decision = original(self, result, prompt)
+    def recording(result, prompt, stamp_ns):
+        decision = original(result, prompt, stamp_ns)
         answered.append((prompt, decision))
         return decision
 
     folder = tmp_path_factory.mktemp("traces")
     with pytest.MonkeyPatch.context() as patch:
-        patch.setattr(VlmDeciderNode, "to_msg", recording)
+        patch.setattr(decider_node, "decision_message", recording)
         manifest = collect_traces("train", EPISODES, SEED, "teacher", folder, episodes_per_home=1)
     return folder, manifest, answered
 
