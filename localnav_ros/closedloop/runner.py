@@ -175,7 +175,6 @@ class TaskRun:
 
     def run(self, on_progress: Callable[[int], None] | None = None) -> list[EpisodeMetrics]:
         """Spin until every goal has ended or run out of time; returns one metrics entry per goal."""
-        self._wall_mark = time.monotonic()
         done = 0
         while not self.finished and self.runtime.now_ns < self.limit_ns:
             self.runtime.spin_for(1.0)

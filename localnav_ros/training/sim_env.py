@@ -78,15 +78,19 @@ class SimEpisodeEnv:
                 break
             runtime.spin_for(SPIN_STEP_S)
 
-    def prompt(self) -> str:
-        """The composer's prompt text the episode waits on.
+    def _waiting(self) -> Any:
+        """The Prompt message the episode waits on.
 
         Raises:
             TrainingError: when the episode has ended.
         """
         if self._prompt is None:
             raise TrainingError("the episode has ended; there is no prompt to answer")
-        return str(self._prompt.text)
+        return self._prompt
+
+    def prompt(self) -> str:
+        """The composer's prompt text the episode waits on (TrainingError once it has ended)."""
+        return str(self._waiting().text)
 
     def fork(self) -> SimEpisodeEnv:
         """An independent copy of the whole graph at this decision; the home is shared (read-only)."""
@@ -97,11 +101,10 @@ class SimEpisodeEnv:
 
     def execute(self, completion: Completion) -> StepOutcome:
         """Answer the waiting prompt with the completion, run the graph to the next prompt, and say what changed."""
-        if self._prompt is None:
-            raise TrainingError("the episode has ended; there is no prompt to answer")
+        msg = self._waiting()
         before = self._graph()
         distance_before = distance_to_goal_m(self.home, self.episode, self.run.sim.pose)
-        msg, self._prompt = self._prompt, None
+        self._prompt = None
         inp = decision_input(msg, seed_for_request(self.seed, msg.request_id))
         result = result_from_text(completion.text, inp, BACKEND_NAME, generated_tokens=completion.n_tokens)
         self.run.runtime.publish("/localnav/decision", decision_message(result, msg, self.run.runtime.now_ns))
