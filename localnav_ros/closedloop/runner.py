@@ -72,7 +72,8 @@ class _Leg:
     start: BodyPose
     start_path_m: float
     start_collisions: int
-    tokens: list[int] = field(default_factory=list)
+    prompt_tokens: list[int] = field(default_factory=list)
+    generated_tokens: list[int] = field(default_factory=list)
     prompt_seconds: list[float] = field(default_factory=list)
     generation_seconds: list[float] = field(default_factory=list)
     navigated: list[int] = field(default_factory=list)
@@ -129,7 +130,8 @@ class TaskRun:
         leg = self._leg(msg.request_id.rsplit("-", 1)[0])
         if leg is None:
             return
-        leg.tokens.append(int(msg.prompt_tokens) + int(msg.generated_tokens))
+        leg.prompt_tokens.append(int(msg.prompt_tokens))
+        leg.generated_tokens.append(int(msg.generated_tokens))
         leg.prompt_seconds.append(float(msg.prompt_seconds))
         leg.generation_seconds.append(float(msg.generation_seconds))
         if msg.valid and msg.action == "navigate":
@@ -151,14 +153,15 @@ class TaskRun:
         now = time.monotonic()
         leg.result = episode_metrics(
             task_id, leg.episode.goal_text, success, geodesic, self.sim.path_length_m - leg.start_path_m,
-            query_tokens=leg.tokens, query_prompt_seconds=leg.prompt_seconds,
+            query_prompt_tokens=leg.prompt_tokens, query_generated_tokens=leg.generated_tokens,
+            query_prompt_seconds=leg.prompt_seconds,
             query_generation_seconds=leg.generation_seconds, navigated_object_ids=leg.navigated,
             collisions=self.sim.collisions - leg.start_collisions, runtime_s=now - self._wall_mark,
         )
         self._wall_mark = now
         self.results.append(leg.result)
         del self._open[task_id]
-        _log.info("%s %r: %s in %d queries", task_id, leg.episode.goal_text, "success" if success else "failure", len(leg.tokens))
+        _log.info("%s %r: %s in %d queries", task_id, leg.episode.goal_text, "success" if success else "failure", len(leg.generated_tokens))
 
     @property
     def finished(self) -> bool:

@@ -15,8 +15,8 @@ import numpy as np
 from localnav_ros.sim.errors import SimError
 
 AGGREGATED = (
-    "success", "spl", "queries", "repeats", "tokens_per_query", "decision_seconds", "path_length_m", "collisions",
-    "runtime_s",
+    "success", "spl", "queries", "repeats", "tokens_per_query", "generated_tokens_per_query", "decision_seconds",
+    "path_length_m", "collisions", "runtime_s",
 )
 
 
@@ -58,6 +58,7 @@ class EpisodeMetrics:
     queries: int
     repeats: int
     tokens_per_query: float
+    generated_tokens_per_query: float
     decision_seconds: float
     path_length_m: float
     collisions: int
@@ -78,22 +79,28 @@ def episode_metrics(
     geodesic_m: float,
     path_length_m: float,
     *,
-    query_tokens: Sequence[int] = (),
+    query_prompt_tokens: Sequence[int] = (),
+    query_generated_tokens: Sequence[int] = (),
     query_prompt_seconds: Sequence[float] = (),
     query_generation_seconds: Sequence[float] = (),
     navigated_object_ids: Sequence[int] = (),
     collisions: int = 0,
     runtime_s: float = 0.0,
 ) -> EpisodeMetrics:
-    """Metrics of one episode from its raw record: one entry of query_tokens (prompt + generated),
-    query_prompt_seconds and query_generation_seconds per VLM query, the objects navigate() was
-    called on, in order, and the episode's wall-clock runtime (the paper's runtime per episode and
-    the prompt / generation shares of it)."""
-    n = len(query_tokens)
-    if not len(query_prompt_seconds) == len(query_generation_seconds) == n:
+    """Metrics of one episode from its raw record: one entry of the prompt and generated token
+    counts and of query_prompt_seconds and query_generation_seconds per VLM query, the objects
+    navigate() was called on, in order, and the episode's wall-clock runtime (the paper's runtime
+    per episode and the prompt / generation shares of it).
+
+    tokens_per_query counts prompt and answer; generated_tokens_per_query only the answer, the
+    part E-RLVR's brevity reward shortens (the prompt is the composer's and the same for every model).
+    """
+    n = len(query_generated_tokens)
+    lengths = (len(query_prompt_tokens), len(query_prompt_seconds), len(query_generation_seconds))
+    if lengths != (n, n, n):
         raise SimError(
-            f"{n} token counts but {len(query_prompt_seconds)} prompt and {len(query_generation_seconds)} "
-            "generation times; give one of each per query",
+            f"{n} generated token counts but {lengths[0]} prompt token counts, {lengths[1]} prompt and "
+            f"{lengths[2]} generation times; give one of each per query",
         )
     seconds = np.add(query_prompt_seconds, query_generation_seconds)
     return EpisodeMetrics(
@@ -103,7 +110,8 @@ def episode_metrics(
         spl=spl(success, geodesic_m, path_length_m),
         queries=n,
         repeats=count_repeats(navigated_object_ids),
-        tokens_per_query=float(np.mean(query_tokens)) if n else 0.0,
+        tokens_per_query=float(np.mean(np.add(query_prompt_tokens, query_generated_tokens))) if n else 0.0,
+        generated_tokens_per_query=float(np.mean(query_generated_tokens)) if n else 0.0,
         decision_seconds=float(np.mean(seconds)) if n else 0.0,
         path_length_m=float(path_length_m),
         collisions=int(collisions),

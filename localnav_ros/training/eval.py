@@ -1,7 +1,8 @@
 """The paper's ablation and profile tables from per-episode metrics of several configurations.
 
 Input is what `localnav eval` writes per episode (summary.json entries): success, spl,
-queries, repeats, tokens_per_query, decision_seconds, runtime_s, and for the profile table
+queries, repeats, tokens_per_query (prompt + answer), generated_tokens_per_query (the answer
+alone, what E-RLVR's brevity reward shortens), decision_seconds, runtime_s, and for the profile table
 prompt_seconds and generation_seconds (the decider's llama.cpp timings summed over the
 episode's queries). Each configuration names its model, whether SFT and RL adapters were
 applied, and its quantization; the tables aggregate by mean over episodes (SR and SPL as
@@ -17,7 +18,10 @@ from localnav_ros.training.errors import TrainingError
 
 __all__ = ["EvalConfig", "EvalRow", "ablation_table", "aggregate", "profile_table"]
 
-EPISODE_KEYS = ("success", "spl", "queries", "repeats", "tokens_per_query", "decision_seconds", "runtime_s")
+EPISODE_KEYS = (
+    "success", "spl", "queries", "repeats", "tokens_per_query", "generated_tokens_per_query", "decision_seconds",
+    "runtime_s",
+)
 PROFILE_KEYS = ("prompt_seconds", "generation_seconds")
 FORMATS = ("markdown", "tsv")
 
@@ -43,6 +47,7 @@ class EvalRow:
     queries: float
     repeats: float
     tokens_per_query: float
+    generated_tokens_per_query: float
     decision_seconds: float
     runtime_s: float
     prompt_share: float
@@ -82,6 +87,7 @@ def aggregate(config: EvalConfig, episodes: Sequence[Mapping[str, float]]) -> Ev
         queries=mean([float(e["queries"]) for e in episodes]),
         repeats=mean([float(e["repeats"]) for e in episodes]),
         tokens_per_query=mean([float(e["tokens_per_query"]) for e in episodes]),
+        generated_tokens_per_query=mean([float(e["generated_tokens_per_query"]) for e in episodes]),
         decision_seconds=mean([float(e["decision_seconds"]) for e in episodes]),
         runtime_s=mean([float(e["runtime_s"]) for e in episodes]),
         prompt_share=prompt_share,
@@ -113,14 +119,15 @@ def ablation_table(results: Mapping[EvalConfig, Sequence[Mapping[str, float]]], 
     """The paper's ablation table: one row per configuration, in the given order."""
     header = [
         "model", "SFT", "RL", "quant", "episodes", "SR %", "SPL %", "queries", "repeats", "tokens/query",
-        "runtime/episode s",
+        "answer tokens/query", "runtime/episode s",
     ]
     rows = []
     for config, episodes in results.items():
         row = aggregate(config, episodes)
         rows.append(config_cells(config) + [
             str(row.episodes), f"{100 * row.success_rate:.1f}", f"{100 * row.spl:.1f}", f"{row.queries:.2f}",
-            f"{row.repeats:.2f}", f"{row.tokens_per_query:.1f}", f"{row.runtime_s:.1f}",
+            f"{row.repeats:.2f}", f"{row.tokens_per_query:.1f}", f"{row.generated_tokens_per_query:.1f}",
+            f"{row.runtime_s:.1f}",
         ])
     return render(header, rows, fmt)
 

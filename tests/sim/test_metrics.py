@@ -35,13 +35,15 @@ def test_repeats_count_returns_to_visited_objects():
 
 def test_queries_tokens_and_latency_are_per_query_means():
     m = episode_metrics(
-        "e", "piano", True, 4.0, 8.0, query_tokens=[100, 300], query_prompt_seconds=[0.25, 0.5],
-        query_generation_seconds=[0.75, 1.5], navigated_object_ids=[2, 2], collisions=3, runtime_s=9.0,
+        "e", "piano", True, 4.0, 8.0, query_prompt_tokens=[90, 250], query_generated_tokens=[10, 50],
+        query_prompt_seconds=[0.25, 0.5], query_generation_seconds=[0.75, 1.5], navigated_object_ids=[2, 2],
+        collisions=3, runtime_s=9.0,
     )
-    assert (m.queries, m.repeats, m.tokens_per_query, m.decision_seconds, m.collisions) == (2, 1, 200.0, 1.5, 3)
+    assert (m.queries, m.repeats, m.tokens_per_query, m.generated_tokens_per_query) == (2, 1, 200.0, 30.0)
+    assert (m.decision_seconds, m.collisions) == (1.5, 3)
     assert (m.prompt_seconds, m.generation_seconds, m.runtime_s) == (0.75, 2.25, 9.0)
     with pytest.raises(SimError, match="one of each per query"):
-        episode_metrics("e", "piano", True, 4.0, 8.0, query_tokens=[1], query_prompt_seconds=[1.0])
+        episode_metrics("e", "piano", True, 4.0, 8.0, query_generated_tokens=[1], query_prompt_seconds=[1.0])
 
 
 def test_summary_has_one_entry_per_episode_and_the_means():
@@ -55,6 +57,7 @@ def test_summary_has_one_entry_per_episode_and_the_means():
         "queries",
         "repeats",
         "tokens_per_query",
+        "generated_tokens_per_query",
         "decision_seconds",
         "path_length_m",
         "collisions",

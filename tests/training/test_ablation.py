@@ -23,7 +23,7 @@ SHIPPED = Path(__file__).resolve().parents[2] / "config" / "training" / "ablatio
 
 def entry(episode_id, success=True, prompt_s=1.0):
     return {"episode_id": episode_id, "success": success, "spl": 0.5 if success else 0.0, "queries": 4, "repeats": 0,
-            "tokens_per_query": 300.0, "decision_seconds": 2.0, "runtime_s": 10.0, "prompt_seconds": prompt_s,
+            "tokens_per_query": 300.0, "generated_tokens_per_query": 30.0, "decision_seconds": 2.0, "runtime_s": 10.0, "prompt_seconds": prompt_s,
             "generation_seconds": 7.0 * prompt_s}
 
 
@@ -90,7 +90,7 @@ def test_shards_of_a_row_merge_and_incomplete_rows_are_named(tmp_path):
     tables, left_out = ablation_tables(config, tmp_path)
     assert left_out == [f"tuned: 2 of 3 episodes in {tmp_path / 'tuned'}"]
     lines = tables.splitlines()
-    assert lines[2] == "| SmolLM2-135M | no | no | Q4_1 | 3 | 66.7 | 33.3 | 4.00 | 0.00 | 300.0 | 10.0 |"
+    assert lines[2] == "| SmolLM2-135M | no | no | Q4_1 | 3 | 66.7 | 33.3 | 4.00 | 0.00 | 300.0 | 30.0 | 10.0 |"
     assert "prompt %" in tables and "| 10.0 | 70.0 | 20.0 |" in tables  # 1 s prompt, 7 s generation of 10 s
     write_shard(tmp_path, tuned, (1, 2), [entry("e9")])
     with pytest.raises(TrainingError, match="other episodes"):

@@ -10,7 +10,7 @@ from localnav_ros.training import EvalConfig, TrainingError, ablation_table, agg
 def episode(success, spl, queries, tokens, runtime_s, prompt_s=None, gen_s=None):
     values = {
         "success": success, "spl": spl, "queries": queries, "repeats": 1, "tokens_per_query": tokens,
-        "decision_seconds": (prompt_s or 0) + (gen_s or 0), "runtime_s": runtime_s,
+        "generated_tokens_per_query": tokens / 10, "decision_seconds": (prompt_s or 0) + (gen_s or 0), "runtime_s": runtime_s,
     }
     if prompt_s is not None:
         values.update(prompt_seconds=prompt_s, generation_seconds=gen_s)
@@ -29,6 +29,7 @@ RESULTS = {
 def test_aggregate_means_success_spl_and_shares_of_runtime():
     row = aggregate(BASE, RESULTS[BASE])
     assert (row.episodes, row.success_rate, row.spl, row.queries, row.tokens_per_query) == (2, 0.5, 0.25, 8.0, 70.0)
+    assert row.generated_tokens_per_query == 7.0
     assert row.prompt_share == pytest.approx(30 / 150) and row.generation_share == pytest.approx(90 / 150)
 
 
@@ -36,8 +37,8 @@ def test_ablation_table_has_one_row_per_configuration_in_order():
     table = ablation_table(RESULTS)
     lines = table.strip().splitlines()
     assert lines[0].startswith("| model | SFT | RL | quant | episodes | SR % | SPL %")
-    assert lines[2] == "| SmolLM2-135M | no | no | Q4_1 | 2 | 50.0 | 25.0 | 8.00 | 1.00 | 70.0 | 75.0 |"
-    assert lines[3] == "| SmolLM2-135M | yes | no | F16 | 4 | 75.0 | 60.0 | 5.00 | 1.00 | 25.0 | 50.0 |"
+    assert lines[2] == "| SmolLM2-135M | no | no | Q4_1 | 2 | 50.0 | 25.0 | 8.00 | 1.00 | 70.0 | 7.0 | 75.0 |"
+    assert lines[3] == "| SmolLM2-135M | yes | no | F16 | 4 | 75.0 | 60.0 | 5.00 | 1.00 | 25.0 | 2.5 | 50.0 |"
 
 
 def test_profile_table_splits_runtime_into_prompt_generation_and_other():
@@ -58,7 +59,8 @@ def test_an_episode_missing_a_metric_is_named():
     with pytest.raises(TrainingError, match=r"episode 0 .* lacks \['spl'\]"):
         aggregate(
             BASE,
-            [{"success": True, "queries": 1, "repeats": 0, "tokens_per_query": 1, "decision_seconds": 1, "runtime_s": 1}],
+            [{"success": True, "queries": 1, "repeats": 0, "tokens_per_query": 1,
+              "generated_tokens_per_query": 1, "decision_seconds": 1, "runtime_s": 1}],
         )
 
 
