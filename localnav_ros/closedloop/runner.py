@@ -161,7 +161,8 @@ class TaskRun:
         self._wall_mark = now
         self.results.append(leg.result)
         del self._open[task_id]
-        _log.info("%s %r: %s in %d queries", task_id, leg.episode.goal_text, "success" if success else "failure", len(leg.generated_tokens))
+        _log.info("%s %r: %s in %d queries", task_id, leg.episode.goal_text, "success" if success else "failure",
+                  len(leg.generated_tokens))
 
     @property
     def finished(self) -> bool:

@@ -97,7 +97,8 @@ def print_summary(content: dict, out: Path) -> None:
               f"{entry['decision_seconds']:8.2f}")
     agg = content["aggregate"]
     print(f"SR {agg['success']:.2f}  SPL {agg['spl']:.2f}  queries {agg['queries']:.1f}  repeats {agg['repeats']:.2f}  "
-          f"tokens/query {agg['tokens_per_query']:.1f} ({agg['generated_tokens_per_query']:.1f} generated)  decision {agg['decision_seconds']:.2f} s  "
+          f"tokens/query {agg['tokens_per_query']:.1f} ({agg['generated_tokens_per_query']:.1f} generated)  "
+          f"decision {agg['decision_seconds']:.2f} s  "
           f"over {int(agg['episodes'])} goals; wrote {out / 'summary.json'} and {out / 'outputs.mcap'}")
 
 

@@ -2,9 +2,9 @@
 
 Input is what `localnav eval` writes per episode (summary.json entries): success, spl,
 queries, repeats, tokens_per_query (prompt + answer), generated_tokens_per_query (the answer
-alone, what E-RLVR's brevity reward shortens), decision_seconds, runtime_s, and for the profile table
-prompt_seconds and generation_seconds (the decider's llama.cpp timings summed over the
-episode's queries). Each configuration names its model, whether SFT and RL adapters were
+alone, what E-RLVR's brevity reward shortens), decision_seconds, runtime_s, and for the
+profile table prompt_seconds and generation_seconds (the decider's llama.cpp timings summed
+over the episode's queries). Each configuration names its model, whether SFT and RL adapters were
 applied, and its quantization; the tables aggregate by mean over episodes (SR and SPL as
 percentages) and render as Markdown or TSV.
 """
