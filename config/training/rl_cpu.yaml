@@ -6,12 +6,12 @@ group_size: 4
 kl_beta: 0.04
 temperature: 1.0
 top_p: 1.0
-max_new_tokens: 64
+max_new_tokens: 128          # the SFT model's answers average 62 tokens, 42% of them 64 or more
 learning_rate: 1.0e-5
 max_grad_norm: 1.0
 steps: 50
 states_per_step: 1
-max_episode_decisions: 30
+max_episode_decisions: 6     # a short run sees several episodes (at 30, 20 steps stayed in one)
 seed: 0
 dtype: float32
 save_steps: 25
