@@ -24,8 +24,8 @@ def test_teleporting_to_the_nearest_view_point_scores_spl_one(setting):
     end = shortest_route(home, grids, ep.start, ep.view_points_m)[-1]
     poses = run.teleport_to(end[:2])
     assert all(math.dist(a.xy, b.xy) <= 0.5 + 1e-9 for a, b in zip(poses, poses[1:]))
-    m = run.finish(query_prompt_tokens=[100], query_generated_tokens=[20], query_prompt_seconds=[0.3], query_generation_seconds=[0.5],
-                   navigated_object_ids=[ep.goal_object_ids[0]])
+    m = run.finish(query_prompt_tokens=[100], query_generated_tokens=[20], query_prompt_seconds=[0.3],
+                   query_generation_seconds=[0.5], navigated_object_ids=[ep.goal_object_ids[0]])
     assert m.success and m.spl == pytest.approx(1.0, abs=0.02) and m.queries == 1 and m.collisions == 0
 
 

@@ -23,8 +23,8 @@ SHIPPED = Path(__file__).resolve().parents[2] / "config" / "training" / "ablatio
 
 def entry(episode_id, success=True, prompt_s=1.0):
     return {"episode_id": episode_id, "success": success, "spl": 0.5 if success else 0.0, "queries": 4, "repeats": 0,
-            "tokens_per_query": 300.0, "generated_tokens_per_query": 30.0, "decision_seconds": 2.0, "runtime_s": 10.0, "prompt_seconds": prompt_s,
-            "generation_seconds": 7.0 * prompt_s}
+            "tokens_per_query": 300.0, "generated_tokens_per_query": 30.0, "decision_seconds": 2.0, "runtime_s": 10.0,
+            "prompt_seconds": prompt_s, "generation_seconds": 7.0 * prompt_s}
 
 
 def write_shard(out, row, shard, entries):

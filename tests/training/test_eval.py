@@ -10,7 +10,8 @@ from localnav_ros.training import EvalConfig, TrainingError, ablation_table, agg
 def episode(success, spl, queries, tokens, runtime_s, prompt_s=None, gen_s=None):
     values = {
         "success": success, "spl": spl, "queries": queries, "repeats": 1, "tokens_per_query": tokens,
-        "generated_tokens_per_query": tokens / 10, "decision_seconds": (prompt_s or 0) + (gen_s or 0), "runtime_s": runtime_s,
+        "generated_tokens_per_query": tokens / 10, "decision_seconds": (prompt_s or 0) + (gen_s or 0),
+        "runtime_s": runtime_s,
     }
     if prompt_s is not None:
         values.update(prompt_seconds=prompt_s, generation_seconds=gen_s)
