@@ -1,20 +1,23 @@
-"""`localnav eval objectnav|ablation`: held-out closed-loop evaluation.
+"""`localnav eval objectnav|ablation|decisions`: held-out evaluation.
 
 ObjectNav runs the whole graph on the test split (homes never used for training) and writes the
 same summary.json and outputs.mcap as `localnav run`. Ablation evaluates every configuration of
 an ablation file (config/training/ablation.yaml) on the same episodes and prints the paper's
-ablation and profile tables (localnav_ros/training/ablation.py). The PointGoal evaluation of the
-SRU planner is `scripts/bench_planner.py`.
+ablation and profile tables (localnav_ros/training/ablation.py). Decisions answers held-out trace
+records offline and scores the actions against the teacher's (localnav_ros/training/agreement.py):
+seconds a decision instead of minutes an episode. The PointGoal evaluation of the SRU planner is
+`scripts/bench_planner.py`.
 """
 
 from __future__ import annotations
 
 import argparse
 import dataclasses
+import json
 import sys
 from pathlib import Path
 
-from localnav_ros.closedloop.runner import RunConfig
+from localnav_ros.closedloop.runner import CONFIG_DIR, RunConfig
 from localnav_ros.closedloop.scenarios import episode_tasks
 from localnav_ros.commands.run import add_run_arguments, decider_overrides, print_summary, run_config, run_tasks
 
@@ -38,6 +41,18 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
     ablation.add_argument("--table-only", action="store_true", help="evaluate nothing; render what is on disk")
     ablation.add_argument("--format", choices=("markdown", "tsv"), default="markdown")
     ablation.set_defaults(run=run_ablation)
+    decisions = tasks.add_parser("decisions", help="a decider's actions against the teacher's on held-out trace records")
+    decisions.add_argument("--traces", type=Path, required=True, help="a trace folder of held-out homes (train traces --split val)")
+    decisions.add_argument("--decider", choices=("llama_cpp", "openai", "replay", "teacher"), default="llama_cpp")
+    decisions.add_argument("--model", default="", help="GGUF for llama_cpp (default: the embedded SmolLM2-135M-Instruct)")
+    decisions.add_argument("--lora", default="", help="LoRA adapter GGUF on top of the model")
+    decisions.add_argument("--decider-param", action="append", default=[], metavar="KEY=VALUE",
+                           help="a further vlm_decider parameter (YAML value); repeat")
+    decisions.add_argument("--params", type=Path, default=CONFIG_DIR / "sim.yaml",
+                           help="parameter file whose vlm_decider section applies (default: the closed loop's)")
+    decisions.add_argument("--limit", type=int, help="score N records spread evenly over the folder's episodes")
+    decisions.add_argument("--out", type=Path, help="also write the report as JSON")
+    decisions.set_defaults(run=run_decisions)
 
 
 def run_objectnav(args: argparse.Namespace) -> int:
@@ -94,4 +109,41 @@ def run_ablation(args: argparse.Namespace) -> int:
     if tables:
         (args.out / f"ablation.{'md' if args.format == 'markdown' else 'tsv'}").write_text(tables)
         print(tables, end="")
+    return 0
+
+
+def run_decisions(args: argparse.Namespace) -> int:
+    from localnav_ros.commands.train import parse_decider_params
+    from localnav_ros.decider import DeciderError, config_from_parameters, make_backend
+    from localnav_ros.runtime.errors import RuntimeGraphError
+    from localnav_ros.runtime.parameters import coerce, load_parameter_file, parameters_for
+    from localnav_ros.training import TrainingError, load_traces
+    from localnav_ros.training.agreement import agreement_table, decision_agreement
+
+    try:
+        overrides = {**decider_overrides(args.decider, args.model, args.lora), **parse_decider_params(args.decider_param)}
+        values = {**parameters_for(load_parameter_file(args.params), "vlm_decider"), **overrides}
+        base_seed = int(values.pop("seed", 0))
+        declared: set[str] = set()
+
+        def declare(name: str, default: object) -> object:
+            declared.add(name)
+            return coerce(name, values.get(name, default), default)
+
+        config = config_from_parameters(declare)
+        unknown = sorted(set(overrides) - declared)
+        if unknown:
+            raise DeciderError(f"no vlm_decider parameters {unknown}")
+        backend = make_backend(config)
+        rows = load_traces(args.traces)
+        if args.limit is not None and args.limit < len(rows):
+            rows = rows.select(sorted({i * len(rows) // args.limit for i in range(args.limit)}))
+        report = decision_agreement(rows, backend, base_seed)
+    except (DeciderError, RuntimeGraphError, TrainingError) as exc:
+        print(f"localnav eval decisions: {exc}", file=sys.stderr)
+        return 1
+    print(agreement_table(report), end="")
+    if args.out:
+        args.out.parent.mkdir(parents=True, exist_ok=True)
+        args.out.write_text(json.dumps(dataclasses.asdict(report), indent=2) + "\n")
     return 0
