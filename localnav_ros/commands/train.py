@@ -49,7 +49,10 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
     traces.add_argument("--out", type=Path, required=True)
 
     sft = verbs.add_parser("sft", help="LoRA SFT on a trace folder")
-    sft.add_argument("--traces", type=Path, required=True, help="trace folder or a public SFT set's JSONL")
+    sft.add_argument(
+        "--traces", type=Path, nargs="+", required=True,
+        help="trace folders or a public SFT set's JSONL; several are trained on as one set",
+    )
     sft.add_argument("--config", type=Path, default=CONFIG_DIR / "sft_cpu.yaml")
     sft.add_argument(
         "--column-map", default="", help="source=field pairs, e.g. question=prompt_text,answer=response_text",

@@ -75,6 +75,9 @@ class SftConfig:
         save_steps: Checkpoint interval in optimiser steps (0 = only at the end).
         logging_steps: Log interval in optimiser steps.
         validation_fraction: Share of homes held out for validation.
+        init_adapter: A saved LoRA adapter folder to go on training instead of a fresh adapter
+            ("" = fresh), e.g. to add traces without repeating the steps already done. Its rank
+            and alpha must be `lora`'s.
     """
 
     base_model: str = EMBEDDED_MODEL
@@ -94,6 +97,7 @@ class SftConfig:
     save_steps: int = 0
     logging_steps: int = 10
     validation_fraction: float = 0.1
+    init_adapter: str = ""
 
 
 @dataclass(frozen=True)

@@ -17,6 +17,7 @@ from typing import Any
 from localnav_ros.training.checkpoint import CheckpointMeta, git_revision, write_meta
 from localnav_ros.training.config import LoraSettings, SftConfig, config_to_dict
 from localnav_ros.training.dataset import to_chat_examples
+from localnav_ros.training.errors import TrainingError
 
 __all__ = ["SftResult", "build_sft_trainer", "lora_config", "run_sft"]
 
@@ -99,15 +100,43 @@ def build_sft_trainer(
     )
     with_images = config.vision
     has_eval = eval_dataset is not None and len(eval_dataset) > 0
+    peft_config = lora_config(config.lora, config.freeze_patterns if config.vision else ())
+    if config.init_adapter:
+        model = load_trainable_adapter(model, Path(config.init_adapter), peft_config)
+        peft_config = None
     return SFTTrainer(
         model=model,
         args=args,
         train_dataset=to_chat_examples(train_dataset, with_images),
         eval_dataset=to_chat_examples(eval_dataset, with_images) if has_eval else None,
         processing_class=tokenizer,
-        peft_config=lora_config(config.lora, config.freeze_patterns if config.vision else ()),
+        peft_config=peft_config,
         callbacks=[ProvenanceCallback()],
     )
+
+
+def load_trainable_adapter(model: Any, adapter_dir: Path, expected: Any) -> Any:
+    """The base with a saved adapter attached for further training.
+
+    Raises:
+        TrainingError: for a folder without an adapter, or one of another rank or alpha than
+            expected (the run's provenance would name settings the adapter does not have). The
+            adapter keeps the modules it was saved with.
+    """
+    from peft import PeftConfig, PeftModel
+
+    try:
+        saved = PeftConfig.from_pretrained(str(adapter_dir))
+    except ValueError as error:
+        raise TrainingError(f"init_adapter {adapter_dir} holds no peft adapter: {error}") from error
+    mismatched = [
+        f"{name} {getattr(saved, name)!r} (config: {getattr(expected, name)!r})"
+        for name in ("r", "lora_alpha")
+        if getattr(saved, name) != getattr(expected, name)
+    ]
+    if mismatched:
+        raise TrainingError(f"init_adapter {adapter_dir} differs from the config's lora: {', '.join(mismatched)}")
+    return PeftModel.from_pretrained(model, str(adapter_dir), is_trainable=True)
 
 
 def run_sft(

@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import json
 import logging
-from collections.abc import Callable, Mapping
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -27,12 +27,21 @@ logger = logging.getLogger(__name__)
 
 
 def sft_stage(
-    config: SftConfig, traces: Path, out_dir: Path, cache_dir: Path, column_map: Mapping[str, str] | None = None
+    config: SftConfig,
+    traces: Sequence[Path],
+    out_dir: Path,
+    cache_dir: Path,
+    column_map: Mapping[str, str] | None = None,
 ) -> SftResult:
-    """Load and split the traces by home, then LoRA-fine-tune the configured base on them."""
+    """Load the trace folders as one set and split it by home, then LoRA-fine-tune the configured base on it."""
+    from datasets import concatenate_datasets
+
     from localnav_ros.training.models import load_model_and_tokenizer, resolve_base
 
-    splits = split_by_home(load_traces(traces, column_map), config.validation_fraction, config.seed)
+    if not traces:
+        raise TrainingError("SFT needs at least one trace folder")
+    records = concatenate_datasets([load_traces(folder, column_map) for folder in traces])
+    splits = split_by_home(records, config.validation_fraction, config.seed)
     base_dir = resolve_base(config.base_model, cache_dir)
     model, tokenizer = load_model_and_tokenizer(base_dir, config.dtype, config.vision)
     return run_sft(config, model, tokenizer, splits["train"], splits["validation"], out_dir, base_dir)

@@ -27,10 +27,14 @@ def test_decider_params_keep_yaml_types():
     }
 
 
-def test_sft_on_a_missing_trace_folder_fails_with_the_remedy(tmp_path, capsys):
+def test_sft_on_a_missing_trace_folder_fails_with_the_remedy(tmp_path, capsys, trace_folder):
     args = parse(["sft", "--traces", str(tmp_path / "none"), "--out", str(tmp_path / "out")])
     assert train.run(args) == 1
     assert "no trace file" in capsys.readouterr().err
+    args = parse(["sft", "--traces", str(trace_folder), str(tmp_path / "second"), "--out", str(tmp_path / "out")])
+    assert args.traces == [trace_folder, tmp_path / "second"]
+    assert train.run(args) == 1
+    assert f"no trace file at {tmp_path / 'second'}" in capsys.readouterr().err
 
 
 def test_column_map_pairs_parse_and_a_bad_pair_is_named():

@@ -1,7 +1,9 @@
 """One LoRA SFT step with TRL on a tiny llama: loss on the response only, provenance saved."""
 
+import dataclasses
 import json
 
+import pytest
 import torch
 
 from localnav_ros.training import (
@@ -14,6 +16,9 @@ from localnav_ros.training import (
     run_sft,
     split_by_home,
 )
+from localnav_ros.training.errors import TrainingError
+
+from .conftest import make_tiny_llama
 
 CONFIG = SftConfig(
     max_steps=1, use_cpu=True, max_length=128, logging_steps=1, learning_rate=1e-2, warmup_ratio=0.0, seed=7,
@@ -56,3 +61,27 @@ def test_frozen_patterns_get_no_adapter(tiny_model):
     adapted = {name for name, _ in model.named_modules() if name.endswith("lora_A")}
     assert adapted and not any("self_attn" in name for name in adapted)
     assert any("mlp" in name for name in adapted)
+
+
+
+def lora_weights(model):
+    return {name.replace(".default", ""): p.detach().clone() for name, p in model.named_parameters() if "lora_" in name}
+
+
+def test_training_goes_on_from_a_saved_adapter_and_refuses_one_of_another_shape(tiny_tokenizer, trace_folder, tmp_path):
+    from safetensors.torch import load_file
+
+    splits = split_by_home(load_traces(trace_folder), 0.2, 0)
+    first = run_sft(CONFIG, make_tiny_llama(tiny_tokenizer), tiny_tokenizer, splits["train"], None, tmp_path / "a", tmp_path)
+    saved = load_file(str(first.adapter_dir / "adapter_model.safetensors"))
+    again = dataclasses.replace(CONFIG, init_adapter=str(first.adapter_dir))
+    trainer = build_sft_trainer(again, make_tiny_llama(tiny_tokenizer), tiny_tokenizer, splits["train"], None, tmp_path / "b")
+    start = lora_weights(trainer.model)
+    assert start.keys() == saved.keys() and all(torch.equal(start[k], saved[k]) for k in saved)
+    assert any(torch.count_nonzero(w) > 0 for k, w in start.items() if "lora_B" in k)  # not a fresh adapter
+    trainer.train()
+    moved = lora_weights(trainer.model)
+    assert any(not torch.equal(moved[k], start[k]) for k in start)
+    other = dataclasses.replace(again, lora=LoraSettings(rank=8, alpha=16))
+    with pytest.raises(TrainingError, match="r 16"):
+        build_sft_trainer(other, make_tiny_llama(tiny_tokenizer), tiny_tokenizer, splits["train"], None, tmp_path / "c")
