@@ -32,6 +32,9 @@ __all__ = ["ActionAgreement", "AgreementReport", "agreement_table", "decision_ag
 
 logger = logging.getLogger(__name__)
 
+ARGUMENT_FREE = ("find_new_rooms", "done")
+"""Actions a constant answer can get right: they name no object or room."""
+
 PROGRESS_EVERY = 10
 """Records between progress lines: a llama.cpp student takes seconds a record on a CPU."""
 
@@ -79,6 +82,14 @@ class AgreementReport:
     def exact_rate(self) -> float:
         """Share of records answered with the teacher's action and argument."""
         return self.exact / self.records
+
+    def constant_baseline(self) -> tuple[str, int]:
+        """The argument-free action that, answered every time, would score most, and its score.
+
+        A student that scores no more than this has learned the action mix, not the prompt.
+        """
+        return max(((a, self.by_teacher_action[a].records if a in self.by_teacher_action else 0)
+                    for a in ARGUMENT_FREE), key=lambda item: item[1])
 
 
 def _read_rgb(path: str) -> np.ndarray | None:
@@ -165,9 +176,12 @@ def agreement_table(report: AgreementReport) -> str:
     same_total = sum(row.same_action for row in report.by_teacher_action.values())
     lines.append(f"| **all** | {report.records} | {same_total} | {report.exact} ({100 * report.exact_rate:.1f}%) |")
     mix = ", ".join(f"{action} {count}" for action, count in report.answered.items())
+    constant, constant_exact = report.constant_baseline()
     lines += [
         "",
         f"{report.records} records from {report.homes} homes; valid answers {report.valid}; student answered: {mix}.",
+        f"Answering {constant}() every time would score {constant_exact} "
+        f"({100 * constant_exact / report.records:.1f}%).",
         f"{report.generated_tokens:.1f} generated tokens and {report.seconds_per_decision:.2f} s per decision.",
     ]
     return "\n".join(lines) + "\n"

@@ -75,6 +75,8 @@ def test_a_different_label_costs_exactly_its_record_and_shows_under_its_action(h
     assert report.by_teacher_action["done"].records == 2 and report.by_teacher_action["done"].same_action == 1
     table = agreement_table(report)
     assert "| navigate | 1 | 1 | 0 |" in table and "| **all** | 4 | 3 | 2 (50.0%) |" in table
+    assert report.constant_baseline() == ("done", 2)
+    assert "Answering done() every time would score 2 (50.0%)." in table
 
 
 def test_records_get_the_node_inputs_and_unscorable_ones_are_refused(held_out):
