@@ -8,6 +8,7 @@ from localnav_ros.cli import main
 from localnav_ros.decider.teacher import TeacherBackend
 from localnav_ros.training import TraceRecord, TrainingError, load_traces, write_traces
 from localnav_ros.training.agreement import agreement_table, decision_agreement, record_input
+from tests.decider.test_teacher import prompt as prompt_text
 
 from .conftest import write_png
 
@@ -19,24 +20,6 @@ STATES = [
     ("a bed", "R(0)", "", ["R(0): sofa_O(1)", "R(1) (bedroom): lamp_O(3)"], [], [1, 3]),
     ("a toilet", "R(0)", "", ["R(0): sofa_O(1)"], ["explore(R(0)): reached (looked around)"], [1]),
 ]
-
-
-def prompt_text(goal, location, nearby, rooms, history):
-    return "\n".join([
-        "ROLE: You are the navigation brain.",
-        f"OBJECTIVE: Find and navigate to the closest: {goal}",
-        "CURRENT STATE:",
-        f"Current Location: {location}",
-        f"Objects within 1.0 m: {nearby or 'none'}",
-        "PREVIOUS ACTIONS (oldest first):" if history else "PREVIOUS ACTIONS: none yet",
-        *[f"- {h}" for h in history],
-        "ROOMS (Scene Graph):",
-        *rooms,
-        "AVAILABLE ACTIONS:",
-        "- navigate(object_id): go to a listed object, e.g. navigate(3).",
-        "DECISION RULES:",
-        "- Valid room ids: R(0), R(1).",
-    ])
 
 
 @pytest.fixture
