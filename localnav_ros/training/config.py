@@ -78,6 +78,9 @@ class SftConfig:
         init_adapter: A saved LoRA adapter folder to go on training instead of a fresh adapter
             ("" = fresh), e.g. to add traces without repeating the steps already done. Its rank
             and alpha must be `lora`'s.
+        action_repeats: Teacher action -> how many times each training record with that action
+            appears (others once; validation unchanged), e.g. {navigate: 3, done: 3} against a
+            find_new_rooms()-heavy mix (dataset.repeat_by_action).
     """
 
     base_model: str = EMBEDDED_MODEL
@@ -98,6 +101,7 @@ class SftConfig:
     logging_steps: int = 10
     validation_fraction: float = 0.1
     init_adapter: str = ""
+    action_repeats: dict[str, int] = field(default_factory=dict)
 
 
 @dataclass(frozen=True)

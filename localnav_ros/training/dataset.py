@@ -36,12 +36,15 @@ from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Any
 
+from localnav_ros.decider.parser import parse_answer
+from localnav_ros.decider.types import ACTIONS
 from localnav_ros.training.errors import TrainingError
 
 __all__ = [
     "TRACES_FILE",
     "TraceRecord",
     "load_traces",
+    "repeat_by_action",
     "split_by_home",
     "to_chat_examples",
     "write_traces",
@@ -212,6 +215,32 @@ def split_by_home(dataset: Any, validation_fraction: float = 0.1, seed: int = 0)
     validation = dataset.filter(lambda row: row["home_id"] in held_out)
     logger.info("split %d homes: %d train, %d validation", len(homes), len(homes) - len(held_out), len(held_out))
     return DatasetDict(train=train, validation=validation)
+
+
+def repeat_by_action(dataset: Any, repeats: Mapping[str, int]) -> Any:
+    """The records with each one whose answer's action has a count k in `repeats` present k times.
+
+    Why: the teacher's action mix is skewed (find_new_rooms() the commonest, navigate() and
+    done() the rarest), and a small student learns that mix long before it reads the prompt,
+    while navigate() to a listed goal and done() beside it are what ObjectNav success needs. Repeating the rare
+    actions reweights the loss without new traces. Apply it to the training split only, so
+    validation keeps the mix the agent meets. Answers that do not parse appear once.
+
+    Raises:
+        TrainingError: for an action the decider does not have, or a count below 1.
+    """
+    unknown = sorted(set(repeats) - set(ACTIONS))
+    if unknown:
+        raise TrainingError(f"action_repeats names {unknown}; the actions are {list(ACTIONS)}")
+    low = {action: count for action, count in repeats.items() if int(count) < 1}
+    if low:
+        raise TrainingError(f"action_repeats counts must be at least 1, got {low}")
+    indices: list[int] = []
+    for index, row in enumerate(dataset):
+        answer = parse_answer(row["response_text"], row["valid_object_ids"], row["valid_room_ids"])
+        indices.extend([index] * (int(repeats.get(answer.action, 1)) if answer.valid else 1))
+    logger.info("action_repeats %s: %d records become %d", dict(repeats), len(dataset), len(indices))
+    return dataset.select(indices)
 
 
 def to_chat_examples(dataset: Any, with_images: bool = False) -> Any:

@@ -15,7 +15,7 @@ from pathlib import Path
 from localnav_ros.training.checkpoint import CheckpointMeta, git_revision, write_meta
 from localnav_ros.training.config import GrpoConfig, QuantizeConfig, SftConfig, config_to_dict
 from localnav_ros.training.converter import Converter
-from localnav_ros.training.dataset import load_traces, split_by_home
+from localnav_ros.training.dataset import load_traces, repeat_by_action, split_by_home
 from localnav_ros.training.errors import TrainingError
 from localnav_ros.training.grpo import BranchingEnv, GrpoResult, Scorer, build_policy, run_grpo
 from localnav_ros.training.quantize import QuantReport, measure_quantizations, quant_table
@@ -33,7 +33,8 @@ def sft_stage(
     cache_dir: Path,
     column_map: Mapping[str, str] | None = None,
 ) -> SftResult:
-    """Load the trace folders as one set and split it by home, then LoRA-fine-tune the configured base on it."""
+    """Load the trace folders as one set, split it by home, repeat the training records of the configured
+    actions, then LoRA-fine-tune the configured base on it."""
     from datasets import concatenate_datasets
 
     from localnav_ros.training.models import load_model_and_tokenizer, resolve_base
@@ -42,9 +43,10 @@ def sft_stage(
         raise TrainingError("SFT needs at least one trace folder")
     records = concatenate_datasets([load_traces(folder, column_map) for folder in traces])
     splits = split_by_home(records, config.validation_fraction, config.seed)
+    train = repeat_by_action(splits["train"], config.action_repeats) if config.action_repeats else splits["train"]
     base_dir = resolve_base(config.base_model, cache_dir)
     model, tokenizer = load_model_and_tokenizer(base_dir, config.dtype, config.vision)
-    return run_sft(config, model, tokenizer, splits["train"], splits["validation"], out_dir, base_dir)
+    return run_sft(config, model, tokenizer, train, splits["validation"], out_dir, base_dir)
 
 
 def rl_stage(

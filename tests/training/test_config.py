@@ -11,6 +11,7 @@ from localnav_ros.training import (
     TrainingError,
     config_from_dict,
     config_from_yaml,
+    config_to_dict,
 )
 
 CONFIG_DIR = Path(__file__).resolve().parents[2] / "config" / "training"
@@ -52,3 +53,11 @@ def test_an_unknown_nested_key_is_an_error_too():
 def test_a_missing_config_file_names_the_readme(tmp_path):
     with pytest.raises(TrainingError, match="README"):
         config_from_yaml(SftConfig, tmp_path / "none.yaml")
+
+
+def test_action_repeats_load_from_yaml_and_round_trip(tmp_path):
+    path = tmp_path / "sft.yaml"
+    path.write_text("action_repeats: {navigate: 3, done: 2}\n")
+    config = config_from_yaml(SftConfig, path)
+    assert config.action_repeats == {"navigate": 3, "done": 2}
+    assert config_from_dict(SftConfig, config_to_dict(config)) == config

@@ -1,10 +1,19 @@
-"""The trace dataset: format, loading with `datasets`, split by home, public-set mapping."""
+"""The trace dataset: format, loading with `datasets`, split by home, public-set mapping, action repeats."""
 
 import json
+from dataclasses import replace
 
 import pytest
 
-from localnav_ros.training import TraceRecord, TrainingError, load_traces, split_by_home, to_chat_examples, write_traces
+from localnav_ros.training import (
+    TraceRecord,
+    TrainingError,
+    load_traces,
+    repeat_by_action,
+    split_by_home,
+    to_chat_examples,
+    write_traces,
+)
 
 from .conftest import make_records
 
@@ -111,3 +120,23 @@ def test_chat_examples_hold_the_prompt_as_user_and_the_response_as_completion(tr
     with_images = to_chat_examples(load_traces(trace_folder), with_images=True)
     assert with_images[0]["images"][0].size == (16, 16)  # decoded from images/h0_s0.png
     assert with_images[0]["prompt"][0]["content"][0]["type"] == "image"
+
+
+def _answer(action: str) -> str:
+    return f"<HISTORY>h</HISTORY>\n<REASONING>r</REASONING>\n<ACTION>{action}</ACTION>"
+
+
+def test_action_repeats_multiply_the_named_actions_and_leave_the_rest_once(tmp_path):
+    folder = tmp_path / "traces"
+    answers = [_answer("navigate(2)"), _answer("find_new_rooms()"), _answer("done()"), "no tags at all"]
+    records = [replace(r, response_text=answers[r.step]) for r in make_records(folder, homes=2, steps=4)]
+    write_traces(records, folder)
+    repeated = repeat_by_action(load_traces(folder), {"navigate": 3, "done": 2})
+    counts = {answer: list(repeated["response_text"]).count(answer) for answer in answers}
+    assert counts == {answers[0]: 6, answers[1]: 2, answers[2]: 4, answers[3]: 2}  # two homes each
+
+
+@pytest.mark.parametrize("repeats, message", [({"fly": 2}, "names \\['fly'\\]"), ({"done": 0}, "at least 1")])
+def test_action_repeats_refuse_unknown_actions_and_counts_below_one(trace_folder, repeats, message):
+    with pytest.raises(TrainingError, match=message):
+        repeat_by_action(load_traces(trace_folder), repeats)
