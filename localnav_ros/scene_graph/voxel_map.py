@@ -194,7 +194,9 @@ class VoxelMap:
         low = np.array([min(int(ijk[axis].min()) for ijk in sets) for axis in range(3)])
         high = np.array([max(int(ijk[axis].max()) for ijk in sets) + 1 for axis in range(3)])
         end = self.origin + np.array(self.shape)
-        if self.logodds.size and np.all(low >= self.origin) and np.all(high <= end):
+        # Inside means one voxel off every face: object extraction finds 26-neighbours by flat-index
+        # offsets, which leave the array (or wrap onto another row) from a voxel on a face.
+        if self.logodds.size and np.all(low - 1 >= self.origin) and np.all(high + 1 <= end):
             return
         voxel = self.config.voxel_size_m
         margin = np.array([self.config.map_margin_m] * 2 + [_Z_MARGIN_M]) / voxel

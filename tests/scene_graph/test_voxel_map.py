@@ -79,6 +79,18 @@ def test_map_grows_and_keeps_what_it_saw():
     assert np.count_nonzero(vmap.logodds > 0) == 2 * before
 
 
+def test_a_surface_in_the_last_layer_of_the_box_grows_it_so_no_voxel_lies_on_a_face():
+    # Found in a validation-split trace run: a wall seen in the box's last x layer left it unchanged,
+    # and object extraction then looked up a neighbour past the end of the array.
+    vmap = VoxelMap(SceneGraphConfig())
+    vmap.integrate(wall_frame(1, 2.0))
+    last_layer_m = (vmap.origin[0] + vmap.shape[0] - 0.5) * vmap.config.voxel_size_m
+    vmap.integrate(wall_frame(2, 2.0, x_m=last_layer_m - 2.0))
+    ijk = np.argwhere(vmap.logodds > 0)
+    assert voxel_value(vmap, vmap.logodds, (last_layer_m, 0.0, 1.0)) > 0
+    assert ijk.min() >= 1 and np.all(ijk.max(axis=0) <= np.array(vmap.shape) - 2)
+
+
 def test_a_map_past_its_voxel_limit_raises():
     vmap = VoxelMap(SceneGraphConfig(max_map_voxels=1000))
     with pytest.raises(SceneGraphError, match="max_map_voxels"):
