@@ -77,8 +77,8 @@ def _components(flat: np.ndarray, labels: np.ndarray, shape: tuple[int, int, int
     index[flat32] = np.arange(len(flat), dtype=np.int32)
     rows, cols = [], []
     for dx, dy, dz in _NEIGHBOURS:
-        # Occupied voxels lie inside the box's unobserved margin (SceneGraphConfig checks it is at
-        # least two voxels), so a neighbour offset neither leaves the array nor wraps onto a voxel.
+        # The map keeps every voxel it writes one voxel off the box's faces (VoxelMap._ensure_contains),
+        # so a neighbour offset neither leaves the array nor wraps onto a voxel of another row.
         other = index[flat32 + np.int32(dx * ny * nz + dy * nz + dz)]
         same = np.flatnonzero(other >= 0)
         same = same[labels[other[same]] == labels[same]]
