@@ -218,13 +218,13 @@ def split_by_home(dataset: Any, validation_fraction: float = 0.1, seed: int = 0)
 
 
 def repeat_by_action(dataset: Any, repeats: Mapping[str, int]) -> Any:
-    """The records with each one whose answer's action has a count k in `repeats` present k times.
+    """The records, each one whose answer's action has a count k in `repeats` present k times.
 
     Why: the teacher's action mix is skewed (find_new_rooms() the commonest, navigate() and
     done() the rarest), and a small student learns that mix long before it reads the prompt,
-    while navigate() to a listed goal and done() beside it are what ObjectNav success needs. Repeating the rare
-    actions reweights the loss without new traces. Apply it to the training split only, so
-    validation keeps the mix the agent meets. Answers that do not parse appear once.
+    while navigate() to a listed goal and done() beside it are what ObjectNav success needs.
+    Repeating the rare actions reweights the loss without new traces. Apply it to the training
+    split only, so validation keeps the mix the agent meets. Answers that do not parse appear once.
 
     Raises:
         TrainingError: for an action the decider does not have, or a count below 1.
