@@ -79,7 +79,7 @@ class SftConfig:
             ("" = fresh), e.g. to add traces without repeating the steps already done. Its rank
             and alpha must be `lora`'s.
         action_repeats: Teacher action -> how many times each training record with that action
-            appears (others once; validation unchanged), e.g. {navigate: 3, done: 3} against a
+            appears (others once; validation unchanged), e.g. {navigate: 3, done: 2} against a
             find_new_rooms()-heavy mix (dataset.repeat_by_action).
     """
 
