@@ -16,6 +16,7 @@ __all__ = [
     "OpenAIConfig",
     "ReplayConfig",
     "SamplingConfig",
+    "TeacherConfig",
 ]
 
 
@@ -104,6 +105,27 @@ class ReplayConfig:
 
 
 @dataclass(frozen=True)
+class TeacherConfig:
+    """The scripted teacher (decider/teacher.py), the simulator's source of SFT traces.
+
+    Attributes:
+        seed: Run seed; with the request id it picks the wording of each answer.
+        promising_score: Room score (0..1) from which a known room is explored before new
+            rooms are searched.
+        varied_wording: Pick each sentence among several phrasings (as a large teacher model
+            writes); off, always the first, so an answer is a function of the situation alone.
+        list_goal_objects: Open the reasoning with the listed objects that carry the goal's
+            label, as the prompt writes them ("Goal in the graph: sofa_O(5)." or "... none."):
+            the lookup a small student must learn, spelled out before the decision it decides.
+    """
+
+    seed: int = 0
+    promising_score: float = 0.5
+    varied_wording: bool = True
+    list_goal_objects: bool = False
+
+
+@dataclass(frozen=True)
 class DeciderConfig:
     """Which backend answers, and every backend's options.
 
@@ -114,6 +136,7 @@ class DeciderConfig:
         llama_cpp: Options of the llama_cpp backend.
         openai: Options of the openai backend.
         replay: Options of the replay backend.
+        teacher: Options of the teacher backend.
     """
 
     backend: str = "llama_cpp"
@@ -122,3 +145,4 @@ class DeciderConfig:
     llama_cpp: LlamaCppConfig = field(default_factory=LlamaCppConfig)
     openai: OpenAIConfig = field(default_factory=OpenAIConfig)
     replay: ReplayConfig = field(default_factory=ReplayConfig)
+    teacher: TeacherConfig = field(default_factory=TeacherConfig)

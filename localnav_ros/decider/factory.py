@@ -36,7 +36,7 @@ def _replay(config: DeciderConfig) -> Backend:
 def _teacher(config: DeciderConfig) -> Backend:
     from localnav_ros.decider.teacher import TeacherBackend
 
-    return TeacherBackend()
+    return TeacherBackend(config.teacher)
 
 
 #: Backend name -> constructor. Other backends (the teacher) add their entry here.

@@ -9,15 +9,18 @@ and find_new_rooms() extends the graph when no known room is promising. Goals wi
 Goals with a colour ("a blue table") use the colour words the prompt gives candidates: one seen
 in another colour is ruled out, one seen in the goal's colour goes first, and one whose colour is
 unclear or unseen stays possible and is checked on arrival, when it fills the view.
-The answer is written in the paper's response format with varied, grounded wording.
+The answer is written in the paper's response format with varied, grounded wording; by config
+the wording is fixed and the reasoning opens with the goal's listed objects (TeacherConfig).
 """
 
 from __future__ import annotations
 
 import random
 import re
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
+from localnav_ros.decider.config import TeacherConfig
 from localnav_ros.decider.prompt_view import PromptView, read_prompt
 from localnav_ros.decider.types import DecisionInput, DecisionResult, result_from_text, seed_for_request
 from localnav_ros.prompting import NAMED_COLOURS_RGB, goal_colour
@@ -43,16 +46,9 @@ GOAL_ROOMS: dict[str, tuple[str, ...]] = {
     "plant": ("living room", "office"), "potted_plant": ("living room", "office"),
     "chest_of_drawers": ("bedroom",), "cushion": ("living room", "bedroom"),
 }
+_Pick = Callable[[Sequence[str]], str]
 _ARTICLES = re.compile(r"\b(a|an|the)\b")
 _HISTORY_LINE = re.compile(r"^(navigate|explore|find_new_rooms|done)\(([^:]*)\):\s*(.*)$")
-
-
-@dataclass(frozen=True)
-class TeacherConfig:
-    """The teacher's knobs: the run seed (wording varies per request) and when a room is promising."""
-
-    seed: int = 0
-    promising_score: float = 0.5
 
 
 @dataclass(frozen=True)
@@ -189,14 +185,18 @@ class TeacherBackend:
 
     def decide(self, inp: DecisionInput) -> DecisionResult:
         rng = random.Random(seed_for_request(self._config.seed, inp.request_id or inp.text[-64:]))
-        history, reasoning, action = self._choose(read_prompt(inp.text), inp, rng)
+        pick = rng.choice if self._config.varied_wording else _first
+        view = read_prompt(inp.text)
+        goal = parse_goal(view.goal, self._labels | {o.label for o in view.objects.values()})
+        history, reasoning, action = self._choose(view, goal, inp, pick)
+        if self._config.list_goal_objects:
+            reasoning = f"{_goal_lookup(view, goal)} {reasoning}"
         text = f"<HISTORY>{history}</HISTORY>\n<REASONING>{reasoning}</REASONING>\n<ACTION>{action}</ACTION>"
         return result_from_text(text, inp, self.name, generated_tokens=len(text.split()))
 
-    def _choose(self, view: PromptView, inp: DecisionInput, rng: random.Random) -> tuple[str, str, str]:
-        goal = parse_goal(view.goal, self._labels | {o.label for o in view.objects.values()})
+    def _choose(self, view: PromptView, goal: GoalSpec, inp: DecisionInput, pick: _Pick) -> tuple[str, str, str]:
         past = _read_history(view.history)
-        said = _summary(view, past, rng)
+        said = _summary(view, past, pick)
         pretty = goal.pretty()
 
         def matches(object_id: int) -> bool:
@@ -222,14 +222,14 @@ class TeacherBackend:
         # Right next to it, an unclear colour is as close a look as there will be: take it unless
         # another candidate is seen in the goal's colour.
         if past.just_reached in fitting and (verdict(past.just_reached) == "match" or not elsewhere):
-            return said, rng.choice(_DONE).format(goal=pretty, id=past.just_reached), "done()"
+            return said, pick(_DONE).format(goal=pretty, id=past.just_reached), "done()"
         # Not taken on arrival: it is ruled out like those reached before.
         checked = earlier | ({past.just_reached} if past.just_reached is not None else set())
         fitting = [i for i in fitting if i not in checked]
         if fitting:
             which = fitting[0]
             wording = _APPROACH if verdict(which) == "match" else _CHECK_COLOUR
-            return said, rng.choice(wording).format(goal=pretty, id=which), f"navigate({which})"
+            return said, pick(wording).format(goal=pretty, id=which), f"navigate({which})"
         # A matching object in reach that lacks the goal's context, or shows another colour, is
         # ruled out.
         seen = past.reached_objects | set(here)
@@ -244,7 +244,7 @@ class TeacherBackend:
 
             best = min(candidates, key=rank)
             wording = _NAVIGATE if verdict(best.id) == "match" else _CHECK_COLOUR
-            return said, rng.choice(wording).format(goal=pretty, id=best.id), f"navigate({best.id})"
+            return said, pick(wording).format(goal=pretty, id=best.id), f"navigate({best.id})"
         valid_rooms = [r for r in view.rooms if (r in inp.valid_room_ids or not inp.valid_room_ids)]
         unexplored = [r for r in valid_rooms if r not in past.explored_rooms | past.failed_rooms]
         # A listed goal that could not be reached: go into its room first, then try again.
@@ -252,25 +252,35 @@ class TeacherBackend:
                                 if o.label == goal.target and o.id in past.failed_objects and o.room_id in unexplored})
         if blocked_rooms:
             room = blocked_rooms[0]
-            return said, rng.choice(_EXPLORE_BLOCKED).format(goal=pretty, room=room), f"explore(R({room}))"
+            return said, pick(_EXPLORE_BLOCKED).format(goal=pretty, room=room), f"explore(R({room}))"
         scored = sorted(unexplored, key=lambda r: (-room_score(view, r, goal), r != view.current_room_id, r))
         # A goal without a usual room (a lamp, a picture) may be in any room: search the known ones first.
         anywhere = goal.target not in GOAL_ROOMS
         if scored and (room_score(view, scored[0], goal) >= self._config.promising_score or past.frontiers_exhausted
                        or anywhere):
             room = scored[0]
-            return said, rng.choice(_EXPLORE).format(goal=pretty, room=room), f"explore(R({room}))"
+            return said, pick(_EXPLORE).format(goal=pretty, room=room), f"explore(R({room}))"
         if view.current_room_id is not None and view.current_room_id in unexplored:
             room = view.current_room_id
-            return said, rng.choice(_LOOK_HERE).format(goal=pretty, room=room), f"explore(R({room}))"
+            return said, pick(_LOOK_HERE).format(goal=pretty, room=room), f"explore(R({room}))"
         if not past.frontiers_exhausted:
-            return said, rng.choice(_NEW_ROOMS).format(goal=pretty), "find_new_rooms()"
-        return said, rng.choice(_GIVE_UP).format(goal=pretty), "done()"
+            return said, pick(_NEW_ROOMS).format(goal=pretty), "find_new_rooms()"
+        return said, pick(_GIVE_UP).format(goal=pretty), "done()"
 
 
-def _summary(view: PromptView, past: _Past, rng: random.Random) -> str:
+def _first(options: Sequence[str]) -> str:
+    return options[0]
+
+
+def _goal_lookup(view: PromptView, goal: GoalSpec) -> str:
+    """The listed objects with the goal's label, in the prompt's own spelling ('sofa_O(5)')."""
+    listed = [f"{o.label}_O({o.id})" for o in sorted(view.objects.values(), key=lambda o: o.id) if o.label == goal.target]
+    return f"Goal in the graph: {', '.join(listed) or 'none'}."
+
+
+def _summary(view: PromptView, past: _Past, pick: _Pick) -> str:
     if not view.history:
-        return rng.choice(("Just started.", "No actions yet.", "Starting the search."))
+        return pick(("Just started.", "No actions yet.", "Starting the search."))
     parts = []
     if past.explored_rooms:
         parts.append("explored " + ", ".join(f"R({r})" for r in sorted(past.explored_rooms)))

@@ -1,5 +1,7 @@
 import re
 
+from localnav_ros.decider.config import DeciderConfig, TeacherConfig
+from localnav_ros.decider.factory import make_backend
 from localnav_ros.decider.prompt_view import read_prompt
 from localnav_ros.decider.teacher import TeacherBackend, parse_goal
 from localnav_ros.decider.types import DecisionInput
@@ -27,9 +29,9 @@ def prompt(goal, location, nearby, rooms, history=()):
     return "\n".join(lines)
 
 
-def decide(text, objects=(), rooms=(0, 1, 2), request_id="r-1"):
+def decide(text, objects=(), rooms=(0, 1, 2), request_id="r-1", config=TeacherConfig()):
     inp = DecisionInput(text=text, valid_object_ids=frozenset(objects), valid_room_ids=frozenset(rooms), request_id=request_id)
-    return TeacherBackend(labels=LABELS).decide(inp)
+    return TeacherBackend(config, labels=LABELS).decide(inp)
 
 
 def test_goal_texts_become_a_target_label_and_its_context():
@@ -142,6 +144,31 @@ def test_wording_varies_with_the_request_but_is_reproducible():
     answers = {decide(text, objects={2, 5}, request_id=f"r-{i}").raw_text for i in range(12)}
     assert len(answers) > 1
     assert decide(text, objects={2, 5}, request_id="r-3").raw_text == decide(text, objects={2, 5}, request_id="r-3").raw_text
+
+
+def test_fixed_wording_answers_a_situation_the_same_whatever_the_request():
+    text = prompt("a sofa", "R(0)", "", ["R(0): bed_O(2)", "R(1): sofa_O(5)"])
+    fixed = TeacherConfig(varied_wording=False)
+    answers = {decide(text, objects={2, 5}, request_id=f"r-{i}", config=fixed).raw_text for i in range(12)}
+    assert answers == {"<HISTORY>Just started.</HISTORY>\n<REASONING>The scene graph lists sofa O(5); going to it."
+                       "</REASONING>\n<ACTION>navigate(5)</ACTION>"}
+
+
+def test_the_goal_lookup_opens_the_reasoning_and_leaves_the_action_as_it_was():
+    lookup = TeacherConfig(list_goal_objects=True)
+    listed = prompt("a sofa", "R(0)", "", ["R(0): bed_O(2), sofa_O(8)", "R(1): sofa_O(5)"])
+    result = decide(listed, objects={2, 5, 8}, config=lookup)
+    assert "<REASONING>Goal in the graph: sofa_O(5), sofa_O(8). " in result.raw_text
+    assert (result.action, result.argument) == (decide(listed, objects={2, 5, 8}).action, decide(listed, objects={2, 5, 8}).argument)
+    absent = decide(prompt("a sofa", "R(0)", "", ["R(0): bed_O(2)"]), objects={2}, config=lookup)
+    assert "<REASONING>Goal in the graph: none. " in absent.raw_text and absent.action == "explore"
+
+
+def test_the_decider_config_reaches_the_teacher():
+    text = prompt("a sofa", "R(0)", "", ["R(0): bed_O(2)"])
+    inp = DecisionInput(text=text, valid_object_ids=frozenset({2}), valid_room_ids=frozenset({0}), request_id="r-1")
+    backend = make_backend(DeciderConfig(backend="teacher", teacher=TeacherConfig(list_goal_objects=True)))
+    assert "Goal in the graph: none." in backend.decide(inp).raw_text
 
 
 SOFAS = ["R(0): sofa_O(2), table_O(3)", "R(1): sofa_O(5), sofa_O(8)"]
