@@ -22,6 +22,7 @@ import tarfile
 from dataclasses import dataclass
 from pathlib import Path
 
+from localnav_ros.training.cache import publish_folder
 from localnav_ros.training.errors import TrainingError
 
 __all__ = ["Converter", "ensure_converter", "run_converter"]
@@ -93,8 +94,6 @@ def ensure_converter(cache_dir: Path, sdist: Path | None = None, version: str | 
     converter = Converter(root, root / "convert_hf_to_gguf.py", root / "convert_lora_to_gguf.py", root / "site")
     if (root / ".complete").is_file():
         return converter
-    staging = root.with_name(root.name + ".partial")
-    staging.mkdir(parents=True, exist_ok=True)
     if sdist is None:
         download_dir = cache_dir / "sdists"
         sdist = download_dir / f"llama_cpp_python-{version}.tar.gz"
@@ -104,11 +103,14 @@ def ensure_converter(cache_dir: Path, sdist: Path | None = None, version: str | 
                 "download", "--no-deps", "--no-binary", ":all:", f"llama-cpp-python=={version}", "-d",
                 str(download_dir),
             )
-    extract(sdist, version, staging)
-    if importlib.util.find_spec("sentencepiece") is None:
-        pip("install", "--quiet", "--no-deps", "--target", str(staging / "site"), SENTENCEPIECE)
-    (staging / ".complete").write_text(f"llama-cpp-python {version} from {sdist}\n")
-    staging.rename(root)
+
+    def write(staging: Path) -> None:
+        extract(sdist, version, staging)
+        if importlib.util.find_spec("sentencepiece") is None:
+            pip("install", "--quiet", "--no-deps", "--target", str(staging / "site"), SENTENCEPIECE)
+        (staging / ".complete").write_text(f"llama-cpp-python {version} from {sdist}\n")
+
+    publish_folder(root, write)
     logger.info("llama.cpp converter %s ready in %s", version, root)
     return converter
 

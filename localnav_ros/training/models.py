@@ -16,6 +16,7 @@ import os
 from pathlib import Path
 from typing import Any
 
+from localnav_ros.training.cache import publish_folder
 from localnav_ros.training.config import EMBEDDED_MODEL
 from localnav_ros.training.errors import TrainingError
 
@@ -61,10 +62,12 @@ def materialize_gguf(gguf_path: Path, out_dir: Path) -> Path:
     values.pop("quantization_config", None)
     plain = AutoModelForCausalLM.from_config(type(loaded.config).from_dict(values))
     plain.load_state_dict(loaded.state_dict(), strict=True)
-    staging = out_dir.with_name(out_dir.name + ".partial")
-    plain.save_pretrained(staging, safe_serialization=True)
-    tokenizer.save_pretrained(staging)
-    staging.rename(out_dir)
+
+    def write(staging: Path) -> None:
+        plain.save_pretrained(staging, safe_serialization=True)
+        tokenizer.save_pretrained(staging)
+
+    publish_folder(out_dir, write)
     logger.info("materialised %s as %s", gguf_path, out_dir)
     return out_dir
 
@@ -92,7 +95,6 @@ def resolve_base(base_model: str, cache_dir: Path) -> Path:
     out_dir = cache_dir / "bases" / f"{gguf_path.stem}-{file_digest(gguf_path)}"
     if out_dir.is_dir():
         return out_dir
-    out_dir.parent.mkdir(parents=True, exist_ok=True)
     return materialize_gguf(gguf_path, out_dir)
 
 
