@@ -102,8 +102,12 @@ def _read_rgb(path: str) -> np.ndarray | None:
 
 
 def record_input(row: Mapping[str, Any], base_seed: int) -> DecisionInput:
-    """The DecisionInput the decider node built for this record (image paths absolute, as load_traces gives)."""
-    request_id = f"{row['episode_id']}/{row['step']}"
+    """The DecisionInput the decider node built for this record (image paths absolute, as load_traces gives).
+
+    The navigator numbers a task's requests from 1 ("<task_id>-<n>") and a record's step is its
+    decision's 0-based index, so the request id, and with it the sampling seed, is the node's.
+    """
+    request_id = f"{row['episode_id']}-{row['step'] + 1}"
     return DecisionInput(
         text=row["prompt_text"],
         valid_object_ids=frozenset(int(i) for i in row["valid_object_ids"]),

@@ -65,7 +65,7 @@ def test_a_different_label_costs_exactly_its_record_and_shows_under_its_action(h
 def test_records_get_the_node_inputs_and_unscorable_ones_are_refused(held_out):
     row = load_traces(held_out)[1]
     inp = record_input(row, base_seed=7)
-    assert inp.valid_object_ids == {5} and inp.request_id == "val-1-1/1" and inp.image_rgb.shape == (16, 16, 3)
+    assert inp.valid_object_ids == {5} and inp.request_id == "val-1-1-2" and inp.image_rgb.shape == (16, 16, 3)
     assert inp.seed == record_input(row, base_seed=7).seed != record_input(row, base_seed=8).seed
     with pytest.raises(TrainingError, match="does not parse"):
         decision_agreement([{**row, "response_text": "<ACTION>navigate(9)</ACTION>"}], TeacherBackend())
