@@ -111,7 +111,7 @@ def test_prompts_are_what_the_decider_received_and_responses_parse_to_its_action
         assert row["valid_object_ids"] == list(prompt.valid_object_ids)
         assert row["valid_room_ids"] == list(prompt.valid_room_ids)
         assert row["response_text"] == decision.raw_text
-        assert record_input(row, 0).request_id == decision.request_id
+        assert record_input({**row, "image_path": "", "panorama_path": ""}, 0).request_id == decision.request_id
         parsed = parse_answer(row["response_text"], frozenset(row["valid_object_ids"]), frozenset(row["valid_room_ids"]))
         assert parsed.valid and (parsed.action, parsed.argument) == (decision.action, decision.argument)
 
