@@ -157,9 +157,9 @@ def test_fixed_wording_answers_a_situation_the_same_whatever_the_request():
 def test_the_goal_lookup_opens_the_reasoning_and_leaves_the_action_as_it_was():
     lookup = TeacherConfig(list_goal_objects=True)
     listed = prompt("a sofa", "R(0)", "", ["R(0): bed_O(2), sofa_O(8)", "R(1): sofa_O(5)"])
-    result = decide(listed, objects={2, 5, 8}, config=lookup)
+    result, plain = decide(listed, objects={2, 5, 8}, config=lookup), decide(listed, objects={2, 5, 8})
     assert "<REASONING>Goal in the graph: sofa_O(5), sofa_O(8). " in result.raw_text
-    assert (result.action, result.argument) == (decide(listed, objects={2, 5, 8}).action, decide(listed, objects={2, 5, 8}).argument)
+    assert (result.action, result.argument) == (plain.action, plain.argument)
     absent = decide(prompt("a sofa", "R(0)", "", ["R(0): bed_O(2)"]), objects={2}, config=lookup)
     assert "<REASONING>Goal in the graph: none. " in absent.raw_text and absent.action == "explore"
 
