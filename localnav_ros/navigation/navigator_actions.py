@@ -2,7 +2,7 @@
 
 navigate is one drive; explore is a drive to the room's centre and a look-around of in-place
 headings; find_new_rooms drives to frontiers, best first, until a new room id appears in the
-graph or no frontier is left. ActionPlanner turns a decision (or the safe fallback) into an
+graph or no frontier is left (looking around once where all that are left are within reach). ActionPlanner turns a decision (or the safe fallback) into an
 Action; Action.advance says what comes after each goal. Pure: time and poses are passed in.
 """
 
@@ -19,6 +19,7 @@ from localnav_ros.navigation.navigator_goals import (
     PoseGoal,
     frontier_goal,
     object_goal,
+    planar_distance_m,
     ranked_frontiers,
     room_goal,
 )
@@ -41,7 +42,9 @@ class Action:
         goal: the goal being pursued now.
         walk_text / face_text: the handheld operator's instructions.
         fallback: chosen by the navigator after repeated invalid answers, not by the decider.
-        looking: the look-around of explore is under way (goal is a heading at the centre).
+        looking: a look-around is under way (goal is a heading where the agent stands): explore's
+            at the room's centre, or find_new_rooms' when every frontier left is within reach.
+        looked_around: find_new_rooms has made its one look-around.
         outcome: set when the action has ended.
         lookaround_ns: (start, end) of the finished look-around, for the next request.
     """
@@ -57,6 +60,7 @@ class Action:
     start_room_ids: frozenset[int] = frozenset()
     driven_frontiers_m: list[Vec3] = field(default_factory=list)
     looking: bool = False
+    looked_around: bool = False
     headings_rad: list[float] = field(default_factory=list)
     look_start_ns: int = 0
     lookaround_ns: tuple[int, int] | None = None
@@ -94,29 +98,46 @@ class Action:
         if new_room is not None:
             self._end(Outcome.NEW_ROOM, f"R({new_room})")
             return None
-        self.driven_frontiers_m.append(self.goal.position_m)
+        if self.looking:
+            if self.headings_rad:
+                return PoseGoal(position, self.headings_rad.pop(0)), OperatorCommand.TURN_TO, ""
+            self.looking = False
+        else:
+            self.driven_frontiers_m.append(self.goal.position_m)
         if len(self.driven_frontiers_m) >= self.config.max_frontier_goals:
             self._end(Outcome.NO_NEW_ROOM, f"{len(self.driven_frontiers_m)} frontiers tried")
             return None
         free = FreeSpace(graph, position, self.config.place_link_radius_m)
-        ranked = ranked_frontiers(graph, free, self.driven_frontiers_m, self.config.goal_tolerance_m)
-        if not ranked:
-            self._end(Outcome.NO_NEW_ROOM, "no frontier left")
-            return None
-        goal = frontier_goal(ranked[0][0], free)
-        return goal, OperatorCommand.WALK_TO, _frontier_text(goal)
+        tolerance = self.config.goal_tolerance_m
+        ranked = ranked_frontiers(graph, free, self.driven_frontiers_m, tolerance)
+        # A frontier within the arrival tolerance is "reached" where the agent stands, so a drive
+        # there would end at once. When the map's edge is that close (at the start it is the rim of
+        # the first view) and no frontier beyond it is left, turn once around on the spot to see
+        # past it, then rank again.
+        beyond = [frontier for frontier, _ in ranked if planar_distance_m(frontier.position_m, position) >= tolerance]
+        if beyond:
+            goal = frontier_goal(beyond[0], free)
+            return goal, OperatorCommand.WALK_TO, _frontier_text(goal)
+        at_edge = any(planar_distance_m(f.position_m, position) < tolerance for f in graph.frontiers.values())
+        if at_edge and not self.looked_around:
+            self.looked_around = True
+            return self._start_lookaround(position, yaw, now_ns)
+        self._end(Outcome.NO_NEW_ROOM, "no frontier left")
+        return None
+
+    def _start_lookaround(self, position: Vec3, yaw: float, now_ns: int) -> NextGoal:
+        steps = self.config.lookaround_steps
+        self.looking, self.look_start_ns = True, now_ns
+        self.headings_rad = [wrap_angle(yaw + 2.0 * math.pi * k / steps) for k in range(1, steps + 1)]
+        turn = f"turn left slowly once around on the spot ({steps} stops of {360 // steps} degrees)"
+        return PoseGoal(position, self.headings_rad.pop(0)), OperatorCommand.LOOK_AROUND, turn
 
     def _advance_explore(self, reached: bool, reason: str, position: Vec3, yaw: float, now_ns: int) -> NextGoal | None:
         if not self.looking:
             if not reached:
                 self._end(Outcome.FAILED, reason)
                 return None
-            steps = self.config.lookaround_steps
-            self.looking, self.look_start_ns = True, now_ns
-            self.headings_rad = [wrap_angle(yaw + 2.0 * math.pi * k / steps) for k in range(1, steps + 1)]
-            heading = self.headings_rad.pop(0)
-            turn = f"turn left slowly once around on the spot ({steps} stops of {360 // steps} degrees)"
-            return PoseGoal(position, heading), OperatorCommand.LOOK_AROUND, turn
+            return self._start_lookaround(position, yaw, now_ns)
         if self.headings_rad:
             return PoseGoal(position, self.headings_rad.pop(0)), OperatorCommand.TURN_TO, ""
         self.lookaround_ns = (self.look_start_ns, now_ns)

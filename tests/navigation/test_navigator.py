@@ -243,13 +243,36 @@ def test_find_new_rooms_goes_on_to_the_next_frontier_until_a_new_room_enters_the
     assert run.last(DecisionRequestOut).history == ("find_new_rooms(): new room found (R(3))",)
 
 
-def test_find_new_rooms_reports_when_no_frontier_is_left():
+def test_find_new_rooms_reports_when_no_frontier_is_left_after_looking_around_at_the_last():
     graph = home()
     graph.frontiers = {1: graph.frontiers[1]}
     run = Run(graph=graph)
     run.decide("find_new_rooms")
     run.arrive()
+    for _ in range(NavigatorConfig().lookaround_steps):
+        assert run.nav.status(run.now).state == NavState.LOOKING_AROUND
+        run.arrive()
     assert run.last(DecisionRequestOut).history == ("find_new_rooms(): no new room found (no frontier left)",)
+
+
+def test_find_new_rooms_looks_around_when_every_frontier_left_is_within_reach():
+    graph = home()
+    graph.frontiers = {3: Frontier(3, (-0.3, 0.0, 0.0), 120, room_id=1), 4: Frontier(4, (0.3, 0.4, 0.0), 80, room_id=1)}
+    run = Run(NavigatorConfig(mode=NavigatorMode.HANDHELD), graph=graph)
+    run.decide("find_new_rooms")
+    run.arrive()  # the first frontier is where the agent stands
+    assert run.last(OperatorCommandOut).command == OperatorCommand.LOOK_AROUND
+    assert run.nav.status(run.now).state == NavState.LOOKING_AROUND
+    for _ in range(NavigatorConfig().lookaround_steps - 1):
+        run.arrive()
+    grown = home()
+    grown.frontiers = {**graph.frontiers, 5: Frontier(5, (3.0, 0.0, 0.0), 40, room_id=1)}
+    run.graph(grown)
+    run.arrive()  # the last heading: the view grew the map past the near frontiers
+    assert run.last(PointGoalOut).goal.position_m[:2] == (3.0, 0.0)
+    run.arrive()
+    assert run.last(DecisionRequestOut).history == ("find_new_rooms(): no new room found (no frontier left)",)
+    assert len(run.all(DecisionRequestOut)) == 2
 
 
 def test_invalid_answers_are_re_asked_then_the_fallback_acts_without_a_query():
