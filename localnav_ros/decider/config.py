@@ -117,12 +117,16 @@ class TeacherConfig:
         list_goal_objects: Open the reasoning with the listed objects that carry the goal's
             label, as the prompt writes them ("Goal in the graph: sofa_O(5)." or "... none."):
             the lookup a small student must learn, spelled out before the decision it decides.
+        quote_last_action: Open the reasoning (after the lookup) with the last history line as
+            the prompt writes it ("Last action: navigate(O(5)): reached." or "... none."):
+            whether the goal was just reached, which decides done(), spelled out the same way.
     """
 
     seed: int = 0
     promising_score: float = 0.5
     varied_wording: bool = True
     list_goal_objects: bool = False
+    quote_last_action: bool = False
 
 
 @dataclass(frozen=True)

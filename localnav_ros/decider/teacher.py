@@ -10,7 +10,8 @@ Goals with a colour ("a blue table") use the colour words the prompt gives candi
 in another colour is ruled out, one seen in the goal's colour goes first, and one whose colour is
 unclear or unseen stays possible and is checked on arrival, when it fills the view.
 The answer is written in the paper's response format with varied, grounded wording; by config
-the wording is fixed and the reasoning opens with the goal's listed objects (TeacherConfig).
+the wording is fixed and the reasoning opens with the goal's listed objects and the last action
+(TeacherConfig).
 """
 
 from __future__ import annotations
@@ -189,8 +190,10 @@ class TeacherBackend:
         view = read_prompt(inp.text)
         goal = parse_goal(view.goal, self._labels | {o.label for o in view.objects.values()})
         history, reasoning, action = self._choose(view, goal, inp, pick)
-        if self._config.list_goal_objects:
-            reasoning = f"{_goal_lookup(view, goal)} {reasoning}"
+        openers = [_goal_lookup(view, goal)] if self._config.list_goal_objects else []
+        if self._config.quote_last_action:
+            openers.append(f"Last action: {view.history[-1] if view.history else 'none'}.")
+        reasoning = " ".join([*openers, reasoning])
         text = f"<HISTORY>{history}</HISTORY>\n<REASONING>{reasoning}</REASONING>\n<ACTION>{action}</ACTION>"
         return result_from_text(text, inp, self.name, generated_tokens=len(text.split()))
 

@@ -164,6 +164,16 @@ def test_the_goal_lookup_opens_the_reasoning_and_leaves_the_action_as_it_was():
     assert "<REASONING>Goal in the graph: none. " in absent.raw_text and absent.action == "explore"
 
 
+def test_the_last_action_follows_the_lookup_and_leaves_the_action_as_it_was():
+    both = TeacherConfig(list_goal_objects=True, quote_last_action=True)
+    arrived = prompt("a sofa", "R(1)", "sofa_O(5)", ["R(1): sofa_O(5)"], ["explore(R(0)): reached (looked around)", "navigate(O(5)): reached"])
+    result = decide(arrived, objects={5}, config=both)
+    assert "<REASONING>Goal in the graph: sofa_O(5). Last action: navigate(O(5)): reached. " in result.raw_text
+    assert result.action == "done"
+    start = decide(prompt("a sofa", "R(0)", "", ["R(0): bed_O(2)"]), objects={2}, config=TeacherConfig(quote_last_action=True))
+    assert "<REASONING>Last action: none. " in start.raw_text and start.action == "explore"
+
+
 def test_the_decider_config_reaches_the_teacher():
     text = prompt("a sofa", "R(0)", "", ["R(0): bed_O(2)"])
     inp = DecisionInput(text=text, valid_object_ids=frozenset({2}), valid_room_ids=frozenset({0}), request_id="r-1")
