@@ -2,8 +2,9 @@
 
 navigate is one drive; explore is a drive to the room's centre and a look-around of in-place
 headings; find_new_rooms drives to frontiers, best first, until a new room id appears in the
-graph or no frontier is left (looking around once where all that are left are within reach). ActionPlanner turns a decision (or the safe fallback) into an
-Action; Action.advance says what comes after each goal. Pure: time and poses are passed in.
+graph or no frontier is left (looking around once where all that are left are within reach).
+ActionPlanner turns a decision (or the safe fallback) into an Action; Action.advance says what
+comes after each goal. Pure: time and poses are passed in.
 """
 
 from __future__ import annotations
@@ -126,6 +127,7 @@ class Action:
         return None
 
     def _start_lookaround(self, position: Vec3, yaw: float, now_ns: int) -> NextGoal:
+        """The first of lookaround_steps in-place headings that turn once around from yaw."""
         steps = self.config.lookaround_steps
         self.looking, self.look_start_ns = True, now_ns
         self.headings_rad = [wrap_angle(yaw + 2.0 * math.pi * k / steps) for k in range(1, steps + 1)]
