@@ -5,6 +5,7 @@
 episodes: 100          # the issue's minimum for the table
 split: test
 seed: 0
+episodes_per_home: 10   # 100 episodes in 10 homes
 mode: privileged
 max_queries: 25        # config/handheld.yaml
 max_leg_s: 400.0

@@ -84,7 +84,7 @@ def run_ablation(args: argparse.Namespace) -> int:
         print(f"localnav eval ablation: {exc}", file=sys.stderr)
         return 2
     if not args.table_only:
-        tasks = episode_tasks(config.split, config.episodes, config.seed)[shard[0]::shard[1]]
+        tasks = episode_tasks(config.split, config.episodes, config.seed, config.episodes_per_home)[shard[0]::shard[1]]
         for row in config.rows:
             out = shard_dir(args.out, row, shard)
             if (args.rows and row.name not in args.rows) or (out / "summary.json").is_file():

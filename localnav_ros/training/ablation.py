@@ -52,11 +52,16 @@ class AblationRow:
 
 @dataclass(frozen=True)
 class AblationConfig:
-    """The episode set every row is evaluated on, and the rows in table order."""
+    """The episode set every row is evaluated on, and the rows in table order.
+
+    episodes_per_home trades episodes per home for more homes in a small set (as `train traces`
+    does); the set for one count is not a prefix of the set for another.
+    """
 
     episodes: int = 100
     split: str = "test"
     seed: int = 0
+    episodes_per_home: int = 10
     mode: str = "privileged"
     max_queries: int = 25
     max_leg_s: float = 400.0

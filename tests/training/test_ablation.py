@@ -109,7 +109,7 @@ def test_eval_ablation_runs_the_teacher_and_the_embedded_model_on_the_same_episo
     rows = [{"name": "teacher", "model": "scripted teacher", "quant": "-", "backend": "teacher"},
             {"name": "untrained"},
             {"name": "sft", "sft": True, "lora_path": str(tmp_path / "no-adapter.gguf")}]
-    config = write_config(tmp_path, rows, episodes=2, max_queries=3, max_leg_s=120.0)
+    config = write_config(tmp_path, rows, episodes=2, episodes_per_home=1, max_queries=3, max_leg_s=120.0)
     out = tmp_path / "out"
     assert main(["eval", "ablation", str(config), "--out", str(out), "--shard", "1/2"]) == 0
     assert "row sft: skipped" in capsys.readouterr().out
@@ -121,6 +121,7 @@ def test_eval_ablation_runs_the_teacher_and_the_embedded_model_on_the_same_episo
     assert table.count("| 2 |") == 2 and "| scripted teacher | no | no | - |" in table
     untrained = row_episodes(out, load_ablation(config).rows[1])
     assert all(0 < e["queries"] <= 3 and e["runtime_s"] > 0 for e in untrained)
+    assert len({e["episode_id"].rsplit("-", 1)[0] for e in untrained}) == 2  # one episode per home
     assert all(e["prompt_seconds"] > 0 and e["generation_seconds"] > 0 for e in untrained)
     assert "generation %" in table  # the profile table: only the llama.cpp row has timings
     before = (out / "untrained" / "shard-0-of-2" / "summary.json").stat().st_mtime_ns
