@@ -34,6 +34,7 @@ vlm_decider:
       top_k: 20                            # paper
     llama_cpp:
       model_path: ""                       # "" = embedded SmolLM2-135M; launch model_path:=/models/vlm/model.gguf
+      lora_path: embedded                  # the SFT adapter shipped for it (none on another model); "" = untrained
       mmproj_path: ""
       n_ctx: 4096
 navigator:

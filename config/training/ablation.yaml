@@ -14,7 +14,7 @@ rows:
     model: scripted teacher
     quant: "-"
     backend: teacher
-  - name: untrained    # the embedded SmolLM2-135M-Instruct as shipped
+  - name: untrained    # the embedded SmolLM2-135M-Instruct without an adapter (lora_path "")
     model: SmolLM2-135M
     quant: Q4_1
   - name: sft          # the SFT adapter on the embedded GGUF: what a robot would run

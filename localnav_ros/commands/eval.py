@@ -19,7 +19,15 @@ from pathlib import Path
 
 from localnav_ros.closedloop.runner import CONFIG_DIR, RunConfig
 from localnav_ros.closedloop.scenarios import episode_tasks
-from localnav_ros.commands.run import add_run_arguments, decider_overrides, print_summary, run_config, run_tasks
+from localnav_ros.commands.run import (
+    LORA_HELP,
+    add_run_arguments,
+    decider_overrides,
+    print_summary,
+    run_config,
+    run_tasks,
+)
+from localnav_ros.decider.config import EMBEDDED_ADAPTER
 
 ABLATION_FILE = Path(__file__).resolve().parents[2] / "config" / "training" / "ablation.yaml"
 
@@ -45,7 +53,7 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
     decisions.add_argument("--traces", type=Path, required=True, help="a trace folder of held-out homes (train traces --split val)")
     decisions.add_argument("--decider", choices=("llama_cpp", "openai", "replay", "teacher"), default="llama_cpp")
     decisions.add_argument("--model", default="", help="GGUF for llama_cpp (default: the embedded SmolLM2-135M-Instruct)")
-    decisions.add_argument("--lora", default="", help="LoRA adapter GGUF on top of the model")
+    decisions.add_argument("--lora", default=EMBEDDED_ADAPTER, help=LORA_HELP)
     decisions.add_argument("--decider-param", action="append", default=[], metavar="KEY=VALUE",
                            help="a further vlm_decider parameter (YAML value); repeat")
     decisions.add_argument("--params", type=Path, default=CONFIG_DIR / "sim.yaml",

@@ -11,10 +11,13 @@ from tqdm import tqdm
 from localnav_ros.bags import BagWriter, Recorder
 from localnav_ros.closedloop.runner import OUTPUT_TOPICS, RunConfig, TaskRun
 from localnav_ros.closedloop.scenarios import episode_tasks, scenario
+from localnav_ros.decider.config import EMBEDDED_ADAPTER
 from localnav_ros.sim.metrics import summary
 
 GAP_NS = 1_000_000_000
 """Sim time between tasks in one output bag, so log times keep increasing."""
+LORA_HELP = ("LoRA adapter GGUF on top of the model; 'embedded' (default): the SFT adapter shipped for the "
+             "embedded model, none on another --model; '' for none (the untrained model)")
 
 
 def add_parser(subparsers: argparse._SubParsersAction) -> None:
@@ -33,20 +36,18 @@ def add_run_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--platform", choices=("handheld", "quadruped"), help="default: the scenario's, else handheld")
     parser.add_argument("--decider", choices=("llama_cpp", "openai", "replay", "teacher"), default="llama_cpp")
     parser.add_argument("--model", default="", help="GGUF for llama_cpp (default: the embedded SmolLM2-135M-Instruct)")
-    parser.add_argument("--lora", default="", help="LoRA adapter GGUF on top of the model")
+    parser.add_argument("--lora", default=EMBEDDED_ADAPTER, help=LORA_HELP)
     parser.add_argument("--max-leg-s", type=float, default=400.0, help="sim seconds one goal may take")
     parser.add_argument("--max-queries", type=int, default=25, help="VLM queries one goal may take (navigator)")
     parser.add_argument("--out", type=Path, default=Path("out/run"), help="folder for summary.json and outputs.mcap")
     parser.add_argument("--rerun", type=Path, help="also write a rerun recording (.rrd) of the run")
 
 
-def decider_overrides(decider: str, model: str = "", lora: str = "") -> dict:
-    """vlm_decider parameter overrides: the backend, and for llama_cpp a model and adapter GGUF."""
-    overrides: dict = {"backend": decider}
+def decider_overrides(decider: str, model: str = "", lora: str = EMBEDDED_ADAPTER) -> dict:
+    """vlm_decider parameter overrides: the backend, and for llama_cpp a model and adapter GGUF ("" none)."""
+    overrides: dict = {"backend": decider, "llama_cpp.lora_path": lora}
     if model:
         overrides["llama_cpp.model_path"] = model
-    if lora:
-        overrides["llama_cpp.lora_path"] = lora
     return overrides
 
 

@@ -1,17 +1,23 @@
 """The llama.cpp backend on the real embedded GGUF (SmolLM2-135M-Instruct, Q4_1)."""
 
 import dataclasses
+from pathlib import Path
 
 import pytest
 
 from localnav_ros.decider import (
     DeciderConfig,
     DeciderError,
+    DecisionInput,
     LlamaCppConfig,
     ResponseFormat,
     SamplingConfig,
     make_backend,
 )
+from localnav_ros.decider.config import EMBEDDED_ADAPTER
+from localnav_ros.decider.llama_loading import EMBEDDED_ADAPTER_PATH, adapter_path
+from localnav_ros.prompting import prompt_text
+from localnav_ros.scene_graph.types import ObjectNode, RoomNode, SceneGraph
 
 llama_cpp = pytest.importorskip("llama_cpp", reason="llama-cpp-python is not installed")
 
@@ -157,3 +163,39 @@ def test_sampling_defaults_are_the_papers():
 def test_an_mmproj_that_is_not_a_projector_fails_at_start_up(smollm_path):
     with pytest.raises(DeciderError, match="mmproj .* does not load for model"):
         _backend(mmproj_path=str(smollm_path))
+
+
+def test_the_default_adapter_is_the_shipped_student_and_only_on_the_embedded_model():
+    gguf = pytest.importorskip("gguf", reason="the gguf package (training extra) is missing")
+    assert adapter_path(LlamaCppConfig()) == EMBEDDED_ADAPTER_PATH
+    reader = gguf.GGUFReader(str(EMBEDDED_ADAPTER_PATH))
+    field = reader.fields["general.type"]
+    assert bytes(field.parts[field.data[0]]).decode() == "adapter"
+    assert adapter_path(LlamaCppConfig(model_path="/models/vlm/model.gguf")) is None
+    assert adapter_path(LlamaCppConfig(lora_path="")) is None
+    assert adapter_path(LlamaCppConfig(lora_path="/a/b.gguf")) == Path("/a/b.gguf")
+
+
+@pytest.mark.slow
+def test_the_shipped_student_answers_in_the_teachers_words_where_the_untrained_model_copies_the_format():
+    graph = SceneGraph(stamp_ns=1)
+    graph.rooms = {0: RoomNode(0, (0.0, 0.0, 0.0), "", ()), 1: RoomNode(1, (5.0, 0.0, 0.0), "", ())}
+    for oid, label, room_id, x in [(1, "bed", 0, 0.5), (2, "chair", 0, 1.0), (3, "sofa", 1, 5.5), (4, "table", 1, 4.5)]:
+        graph.objects[oid] = ObjectNode(oid, label, (x, 0.0, 0.4), (x - 0.3, -0.3, 0.0), (x + 0.3, 0.3, 0.8), room_id=room_id)
+    answers = {}
+    for lora_path in (EMBEDDED_ADAPTER, ""):
+        config = DeciderConfig(backend="llama_cpp", llama_cpp=LlamaCppConfig(lora_path=lora_path),
+                               sampling=SamplingConfig(temperature=0.0))
+        backend = make_backend(config)
+        try:
+            answers[lora_path] = [backend.decide(DecisionInput(
+                text=prompt_text(graph, goal).text, valid_object_ids=frozenset(graph.objects),
+                valid_room_ids=frozenset(graph.rooms), request_id=goal)) for goal in ("a sofa", "a piano")]
+        finally:
+            backend.close()
+    student, untrained = answers[EMBEDDED_ADAPTER], answers[""]
+    assert all("<REASONING>Goal in the graph:" in answer.raw_text for answer in student)
+    assert all("<REASONING>a short reason for the next action" in answer.raw_text for answer in untrained)
+    assert (student[0].action, student[0].argument) == ("navigate", "3")  # the listed sofa
+    assert student[1].action != "navigate"  # no piano is listed; the untrained model goes to the prompt's example id
+    assert (untrained[1].action, untrained[1].argument) == ("navigate", "3")
