@@ -110,7 +110,7 @@ class Simulation:
         try:
             if self.config.mode == "privileged":
                 route = plan_route(self.home, self.grids, self.pose.xy, floor, [xy_m], floor)
-                poses = teleport_poses(route, self.config.step_m, None)[1:]
+                poses = self._with_turns(teleport_poses(route, self.config.step_m, None)[1:])
                 last = poses[-1] if poses else self.pose
                 self._queue = poses + self._turn(last, yaw_rad)
             elif isinstance(self.agent, HandheldAgent):
@@ -141,6 +141,21 @@ class Simulation:
             self._queue = [BodyPose(p.x_m, p.y_m, wrap_angle(p.yaw_rad + step * (k + 1)), p.z_m) for k in range(n)]
         elif isinstance(self.agent, HandheldAgent):
             self.agent.look_around()
+
+    def _with_turns(self, poses: list[BodyPose]) -> list[BodyPose]:
+        """The route's poses with turns on the spot before each heading change beyond one turn step.
+
+        A route can start behind the carrier or double back at a corner; turning there between two
+        frames would be a rotation no camera carrier makes (up to 180 degrees in one frame period),
+        and the scene-graph builder rightly drops such a frame as an odometry jump.
+        """
+        out: list[BodyPose] = []
+        before = self.pose
+        for pose in poses:
+            out += self._turn(before, pose.yaw_rad)[:-1]
+            out.append(pose)
+            before = pose
+        return out
 
     def _turn(self, pose: BodyPose, yaw_rad: float | None) -> list[BodyPose]:
         if yaw_rad is None:

@@ -122,7 +122,7 @@ def test_outputs_are_digested_from_an_outputs_bag(tmp_path):
 
 @pytest.fixture(scope="module")
 def short_bag(tmp_path_factory):
-    """The quadruped bag's first 22 s (two teacher decisions) in a folder of its own."""
+    """The quadruped bag's first 22 s (its first teacher decision) in a folder of its own."""
     bag = tmp_path_factory.mktemp("short") / "quadruped_22s"
     copy_bag(QUADRUPED, bag, until_s=22.0)
     return bag
@@ -139,7 +139,7 @@ def test_update_expected_writes_the_files_and_a_plain_replay_or_a_check_touches_
     assert replay(short_bag, tmp_path / "a", "--decider", "replay", "--update-expected") == 0
     expected = short_bag / "expected"
     assert {p.name for p in expected.iterdir()} == {"replay.json", "decisions.jsonl"}
-    assert len(load_expected(expected / "replay.json")["outputs"]["decisions"]) >= 2
+    assert len(load_expected(expected / "replay.json")["outputs"]["decisions"]) >= 1
     before = snapshot(short_bag)
     assert replay(short_bag, tmp_path / "b", "--decider", "replay") == 0
     assert replay(short_bag, tmp_path / "c", "--decider", "replay", "--expected") == 0

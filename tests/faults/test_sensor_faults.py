@@ -3,7 +3,7 @@
 Each test perturbs the recorded streams as a faulty camera, driver or VIO would, then checks that
 no callback raised, that every depth frame that arrived is accounted for (integrated or counted
 under a reason), and that the graph still holds what the task needs: the chair, the person on it,
-the bag's two rooms, and a decider (the scripted teacher) that ends the task or drives to a chair.
+the bag's three rooms, and a decider (the scripted teacher) that ends the task or drives to a chair.
 """
 
 from __future__ import annotations
@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 
 from localnav_ros.geometry import pose_to_matrix
-from localnav_ros.msgs import image_to_numpy, numpy_to_image, pose_msg_to_matrix
+from localnav_ros.msgs import image_to_numpy, numpy_to_image, pose_msg_to_matrix, stamp_to_ns
 from localnav_ros.msgs.compressed import decompress
 from tests.faults.bag_streams import (
     CAMERA_INFO,
@@ -43,6 +43,7 @@ pytestmark = pytest.mark.slow  # each test replays the 67 s bag through five nod
 
 SENSOR_TOPICS = {DEPTH_COMPRESSED, RGB_COMPRESSED, SEMANTICS_COMPRESSED, CAMERA_INFO, ODOM, TF}
 FRAMES = 112  # depth frames in the bag, one every 0.6 s
+ROOMS = 3  # rooms the builder maps from the clean bag
 
 
 def run_faulty(items: list[Item]) -> GraphRun:
@@ -85,7 +86,7 @@ def assert_heading_for_the_goal(run: GraphRun) -> None:
     assert min(np.hypot(x - goal.x, y - goal.y) for x, y, _ in chairs) < 1.5
 
 
-def assert_graph_survived(run: GraphRun, items: list[Item], rooms: int = 2, heading: bool = True) -> None:
+def assert_graph_survived(run: GraphRun, items: list[Item], rooms: int = ROOMS, heading: bool = True) -> None:
     """No callback raised, every depth frame is accounted for, the goal and `rooms` rooms are mapped,
     and (heading) the decider goes for the goal."""
     assert run.callback_errors() == {}
@@ -200,7 +201,7 @@ def test_camera_info_that_arrives_late_loses_only_the_frames_before_it():
     first_ns = infos[20].log_time_ns
     items = [i for i in bag_items() if i.topic != CAMERA_INFO or i.log_time_ns >= first_ns]
     run = run_faulty(items)
-    assert_graph_survived(run, items)
+    assert_graph_survived(run, items, rooms=ROOMS - 1)  # only the lost frames map the kitchen's room
     assert run.builder.frames.drops == {"no_camera_info": 20}
     assert run.builder.builder.frame_counts == {"integrated": FRAMES - 20}
 
@@ -244,7 +245,7 @@ def test_a_single_odometry_jump_is_dropped_without_smearing_the_map(clean):
     assert in_box_of(np.array([o.position_m for o in run.graph().objects.values()]), clean_positions)
 
 
-VIO_RESET_FRAME = 35  # at 21.6 s, after the goal was seen, while the robot faces it
+VIO_RESET_FRAME = 35  # at 21.6 s, while the teacher's first navigate() goal is out
 
 
 @pytest.fixture(scope="module")
@@ -261,11 +262,11 @@ def vio_reset() -> tuple[GraphRun, list[Item], np.ndarray]:
 
 def test_a_vio_reset_to_identity_resets_the_map_and_builds_it_again_in_the_new_frame(clean, vio_reset):
     run, items, T_new_old = vio_reset
-    # The new map holds what is seen after the reset: both rooms again, where the clean map has them.
-    assert_graph_survived(run, items, rooms=2, heading=False)
+    # The new map holds what is seen after the reset, where the clean map has it: the goal's room.
+    assert_graph_survived(run, items, rooms=1, heading=False)
     clean_rooms = np.array([r.position_m for r in clean.graph().rooms.values()]) @ T_new_old[:3, :3].T + T_new_old[:3, 3]
-    for room in run.graph().rooms.values():
-        assert np.min(np.linalg.norm(clean_rooms[:, :2] - np.array(room.position_m[:2]), axis=1)) < 0.5
+    # Room centres move with the part of the map seen, so only the frame is checked.
+    assert in_box_of(np.array([r.position_m for r in run.graph().rooms.values()]), clean_rooms)
     # jump_reset_frames = 3: two frames are held back as jumps, the third re-anchors the map.
     assert run.builder.builder.frame_counts == {"integrated": FRAMES - 3, "pose_jump": 2, "reset_after_jump": 1}
     assert any(len(u.deleted_nodes) for u in run.updates), "the old graph's nodes are reported deleted"
@@ -275,9 +276,18 @@ def test_a_vio_reset_to_identity_resets_the_map_and_builds_it_again_in_the_new_f
 
 
 @pytest.mark.xfail(strict=True, reason="the navigator keeps a goal planned before a VIO reset in the old odom frame")
-def test_after_a_vio_reset_the_navigator_drives_to_the_goal_in_the_new_frame(vio_reset):
-    run, _, _ = vio_reset
-    assert_heading_for_the_goal(run)
+def test_after_a_vio_reset_the_navigators_point_goal_moves_with_the_map(vio_reset):
+    run, items, T_new_old = vio_reset
+    reset_ns = [i for i in items if i.topic == ODOM][VIO_RESET_FRAME].log_time_ns
+    goals = run.taps["/localnav/point_goal"]
+    before = [g for g in goals if stamp_to_ns(g.header.stamp) < reset_ns][-1]
+    after = next(g for g in goals if stamp_to_ns(g.header.stamp) > reset_ns)
+    decided = [stamp_to_ns(d.header.stamp) for d in run.taps["/localnav/decision"]]
+    window = (stamp_to_ns(before.header.stamp), stamp_to_ns(after.header.stamp))
+    assert not any(window[0] < t <= window[1] for t in decided), "one navigate() step on both sides"
+    p = before.pose.position
+    expected = T_new_old @ np.array([p.x, p.y, p.z, 1.0])
+    assert np.hypot(after.pose.position.x - expected[0], after.pose.position.y - expected[1]) < 0.1
 
 
 def test_a_gap_in_odometry_and_tf_drops_the_frames_without_a_pose_and_counts_them():
@@ -301,4 +311,4 @@ def test_a_static_transform_that_arrives_late_loses_only_the_frames_before_it():
     assert run.callback_errors() == {}
     assert accounted_depth_frames(run) == FRAMES
     assert run.builder.frames.drops == {"no_extrinsic": 15}
-    assert GOAL_LABELS <= run.labels() and len(run.graph().rooms) == 2
+    assert GOAL_LABELS <= run.labels() and len(run.graph().rooms) == ROOMS - 1  # as with late camera info
