@@ -114,15 +114,20 @@ class Navigator:
             self.bad_odometry += 1
             logger.warning("dropped odometry %r, yaw %r at t=%d ns: not finite", position_m, yaw_rad, now_ns)
             return []
+        pose = (tuple(float(v) for v in position_m), float(yaw_rad))
+        out: list[NavigatorOutput] = []
         if self._pose is not None:
             step_m = planar_distance_m(self._pose[0], position_m)
             if step_m > self.config.odom_jump_m:
                 self.odometry_jumps += 1
                 logger.warning("odometry jumped %.2f m at t=%d ns; not counted as travel", step_m, now_ns)
+                if self._action is not None:
+                    self._action.carry(self._pose, pose)
+                    self._action.last_sent_ns = now_ns
+                    out.append(PointGoalOut(now_ns, self._action.goal))
             else:
                 self._distance_m += step_m
-        self._pose = (tuple(float(v) for v in position_m), float(yaw_rad))
-        out: list[NavigatorOutput] = []
+        self._pose = pose
         self._check_progress(now_ns, out)
         self._start_next_task(now_ns, out)
         return self._with_status(out, now_ns)

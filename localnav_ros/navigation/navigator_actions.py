@@ -18,6 +18,7 @@ from localnav_ros.navigation.navigator_goals import (
     FreeSpace,
     GoalRejected,
     PoseGoal,
+    carried_point,
     frontier_goal,
     object_goal,
     planar_distance_m,
@@ -81,6 +82,14 @@ class Action:
         if self.name != "find_new_rooms":
             return None
         return min(set(graph.rooms) - self.start_room_ids, default=None)
+
+    def carry(self, before: tuple[Vec3, float], after: tuple[Vec3, float]) -> None:
+        """Move the goal, the look-around's headings and the driven frontiers with a jump of the
+        odom frame (a VIO reset or relocalisation), so they keep their places in the world."""
+        turn = after[1] - before[1]
+        self.goal = PoseGoal(carried_point(self.goal.position_m, before, after), wrap_angle(self.goal.yaw_rad + turn))
+        self.headings_rad = [wrap_angle(h + turn) for h in self.headings_rad]
+        self.driven_frontiers_m = [carried_point(p, before, after) for p in self.driven_frontiers_m]
 
     def _end(self, outcome: Outcome, detail: str = "") -> None:
         details = [d for d in (detail, "fallback" if self.fallback else "") if d]

@@ -54,7 +54,8 @@ class NavigatorConfig:
             invalid answer triggers the safe fallback.
         max_queries: decision requests per task; the task fails when they are spent.
         history_length: outcome lines sent with each decision request, newest last.
-        odom_jump_m: odometry steps longer than this are jumps (relocalisation), not travel.
+        odom_jump_m: odometry steps longer than this are jumps (relocalisation, VIO reset): not travel,
+            and the running action's goals move with the frame.
     """
 
     mode: NavigatorMode = NavigatorMode.ROBOT

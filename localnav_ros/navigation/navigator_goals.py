@@ -48,6 +48,18 @@ def planar_distance_m(a: Iterable[float], b: Iterable[float]) -> float:
     return math.hypot(ax - bx, ay - by)
 
 
+def carried_point(point_m: Vec3, before: tuple[Vec3, float], after: tuple[Vec3, float]) -> Vec3:
+    """point_m moved with a jump of the odom frame, seen as the robot's pose jumping from `before`
+    to `after` (position, yaw): the point keeps its place relative to the robot, which is right
+    up to the robot's own motion in the one odometry period the jump spans."""
+    (bx, by, bz), byaw = before
+    (ax, ay, az), ayaw = after
+    turn = ayaw - byaw
+    dx, dy = point_m[0] - bx, point_m[1] - by
+    c, s = math.cos(turn), math.sin(turn)
+    return (ax + c * dx - s * dy, ay + s * dx + c * dy, point_m[2] - bz + az)
+
+
 def heading_rad(from_m: Iterable[float], to_m: Iterable[float]) -> float:
     """Yaw that faces to_m from from_m (0 for coincident points)."""
     fx, fy, *_ = from_m

@@ -11,6 +11,7 @@ from dataclasses import replace
 
 import pytest
 
+from localnav_ros.geometry import wrap_angle
 from localnav_ros.navigation.navigator import Navigator
 from localnav_ros.navigation.navigator_config import NavigatorConfig, NavigatorMode
 from localnav_ros.navigation.navigator_types import (
@@ -50,10 +51,15 @@ def home() -> SceneGraph:
 
 
 class Run:
-    """A navigator fed by hand: an agent that teleports to each goal when told to arrive."""
+    """A navigator fed by hand: an agent that teleports to each goal when told to arrive.
 
-    def __init__(self, config=None, graph=None, tasks=(("t1", "a chair"),)):
-        self.nav = Navigator(config or NavigatorConfig())
+    A teleport is an odometry step a walking robot never makes, so only with jumps=True does the
+    navigator take steps over odom_jump_m for jumps of the odom frame.
+    """
+
+    def __init__(self, config=None, graph=None, tasks=(("t1", "a chair"),), jumps=False):
+        config = config or NavigatorConfig()
+        self.nav = Navigator(config if jumps else replace(config, odom_jump_m=1e6))
         self.now, self.out = 0, []
         for task_id, goal in tasks:
             self.feed(self.nav.add_task(task_id, goal, self.now))
@@ -394,13 +400,47 @@ def test_answers_to_another_request_are_ignored():
 
 
 def test_distance_travelled_sums_odometry_steps_but_not_jumps():
-    run = Run()
+    run = Run(jumps=True)
     run.odom((1.0, 0.0, 0.5), 0.0)
     run.odom((1.0, 2.0, 0.9), 0.0)
     run.odom((30.0, 2.0, 0.5), 0.0)
     run.odom((math.nan, 2.0, 0.5), 0.0)
     assert run.nav.status(run.now).distance_travelled_m == pytest.approx(3.0)
     assert (run.nav.odometry_jumps, run.nav.bad_odometry) == (1, 1)
+
+
+def test_a_jump_of_the_odom_frame_moves_the_running_goal_with_it_and_sends_it_at_once():
+    run = Run(NavigatorConfig(odom_jump_m=5.0), jumps=True)  # over the 3.6 m teleport of arrive()
+    run.decide("navigate", "12")  # goal (3, 2), facing the chair, from the start (0, 0) facing +x
+    before = run.last(PointGoalOut).goal
+    # A VIO reset while standing still: the odom frame restarts where the robot is, turned by 90 degrees.
+    sent = run.odom((10.0, 0.0, 0.5), math.pi / 2)
+    (goal,) = [o.goal for o in sent if isinstance(o, PointGoalOut)]
+    assert goal.position_m == pytest.approx((10.0 - 2.0, 3.0, 0.5))  # 3 m ahead and 2 m to the left, as before
+    assert goal.yaw_rad == pytest.approx(before.yaw_rad + math.pi / 2)
+    run.arrive()
+    request = run.last(DecisionRequestOut)
+    assert (request.request_id, request.history) == ("t1-2", ("navigate(O(12)): reached",))
+
+
+def test_a_look_around_turns_the_same_headings_after_a_jump_of_the_odom_frame():
+    run = Run(jumps=True)
+    run.decide("explore", "1")
+    arrival_yaw = run.last(PointGoalOut).goal.yaw_rad
+    run.arrive()
+    first = run.last(PointGoalOut).goal.yaw_rad
+    sent = run.odom((20.0, 5.0, 0.5), arrival_yaw + math.pi)  # a relocalisation that turns the frame half around
+    (goal,) = [o.goal for o in sent if isinstance(o, PointGoalOut)]
+    assert goal.position_m == (20.0, 5.0, 0.5)
+    assert goal.yaw_rad == pytest.approx(wrap_angle(first + math.pi))
+    steps = NavigatorConfig().lookaround_steps
+    turns = [goal.yaw_rad]
+    for _ in range(steps - 1):
+        run.arrive()
+        turns.append(run.last(PointGoalOut).goal.yaw_rad)
+    assert [wrap_angle(b - a) for a, b in zip(turns, turns[1:])] == pytest.approx([2 * math.pi / steps] * (steps - 1))
+    run.arrive()
+    assert run.last(DecisionRequestOut).history == ("explore(R(1)): reached (looked around)",)
 
 
 def test_the_same_inputs_give_identical_outputs():
