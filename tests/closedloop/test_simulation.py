@@ -28,8 +28,8 @@ def test_a_goal_behind_the_carrier_is_reached_by_turning_on_the_spot_first_and_n
 
     gate = PoseGate(SceneGraphConfig())
     period_ns = int(config.frame_period_s * 1e9)
-    verdicts, yaws, positions = [], [sim.pose.yaw_rad], [sim.pose.xy]
-    verdicts.append(gate.check(0, sim.agent.T_map_optical()))
+    verdicts = [gate.check(0, sim.agent.T_map_optical())]
+    yaws, positions = [sim.pose.yaw_rad], [sim.pose.xy]
     frame = 0
     while sim.busy:
         sim.step()
