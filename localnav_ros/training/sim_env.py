@@ -16,13 +16,16 @@ simulator's ground truth after the graph has run up to the next prompt:
 - new nodes: objects, places and rooms the graph gained.
 
 `new_episode` is the factory `localnav train rl --env localnav_ros.training.sim_env:new_episode`
-takes: seed -> an episode of the train split.
+takes: seed -> an episode of the train split. `new_late_episode` lets the scripted teacher play
+the first few decisions, so GRPO also sees the states where navigate() and done() decide the
+episode, not only its opening, where find_new_rooms() earns a reward almost everywhere.
 """
 
 from __future__ import annotations
 
 import copy
 import dataclasses
+import random
 from typing import Any
 
 import numpy as np
@@ -30,6 +33,9 @@ import numpy as np
 from localnav_ros.closedloop.runner import RunConfig, TaskRun
 from localnav_ros.closedloop.scenarios import episode_tasks
 from localnav_ros.decider import decision_input, decision_message, result_from_text, seed_for_request
+from localnav_ros.decider.config import TeacherConfig
+from localnav_ros.decider.teacher import TeacherBackend
+from localnav_ros.decider.types import DecisionInput
 from localnav_ros.scene_graph.evaluation import MATCH_DISTANCE_M
 from localnav_ros.scene_graph.spark_io import from_dsg_bytes
 from localnav_ros.scene_graph.types import SceneGraph
@@ -39,13 +45,16 @@ from localnav_ros.training.errors import TrainingError
 from localnav_ros.training.grpo import Completion
 from localnav_ros.training.rewards import StepOutcome
 
-__all__ = ["BACKEND_NAME", "SimEpisodeEnv", "new_episode"]
+__all__ = ["BACKEND_NAME", "TEACHER_PREFIX_MAX", "SimEpisodeEnv", "new_episode", "new_late_episode"]
 
 BACKEND_NAME = "grpo"
 """The backend name the environment's decisions carry."""
 
 SPIN_STEP_S = 0.1
 """Sim time the graph runs between checks for a new prompt; the answer comes at most this late."""
+
+TEACHER_PREFIX_MAX = 8
+"""new_late_episode: the most decisions the teacher plays first (its episodes take 7.3 on average)."""
 
 
 class SimEpisodeEnv:
@@ -92,6 +101,11 @@ class SimEpisodeEnv:
         """The composer's prompt text the episode waits on (TrainingError once it has ended)."""
         return str(self._waiting().text)
 
+    def decision_input(self) -> DecisionInput:
+        """The waiting prompt as a decider backend receives it (TrainingError once it has ended)."""
+        msg = self._waiting()
+        return decision_input(msg, seed_for_request(self.seed, msg.request_id))
+
     def fork(self) -> SimEpisodeEnv:
         """An independent copy of the whole graph at this decision; the home is shared (read-only)."""
         return copy.deepcopy(self, {id(self.home): self.home})
@@ -101,11 +115,10 @@ class SimEpisodeEnv:
 
     def execute(self, completion: Completion) -> StepOutcome:
         """Answer the waiting prompt with the completion, run the graph to the next prompt, and say what changed."""
-        msg = self._waiting()
+        msg, inp = self._waiting(), self.decision_input()
         before = self._graph()
         distance_before = distance_to_goal_m(self.home, self.episode, self.run.sim.pose)
         self._prompt = None
-        inp = decision_input(msg, seed_for_request(self.seed, msg.request_id))
         result = result_from_text(completion.text, inp, BACKEND_NAME, generated_tokens=completion.n_tokens)
         self.run.runtime.publish("/localnav/decision", decision_message(result, msg, self.run.runtime.now_ns))
         self._advance()
@@ -152,3 +165,21 @@ def new_episode(seed: int) -> SimEpisodeEnv:
     """An episode of the train split drawn by seed (one home and goal per seed), privileged mode."""
     home, task = episode_tasks("train", 1, seed)[0]
     return SimEpisodeEnv(home, task, RunConfig(seed=seed))
+
+
+def new_late_episode(seed: int) -> SimEpisodeEnv:
+    """new_episode(seed) after the teacher has played its first k decisions, k uniform in 0..TEACHER_PREFIX_MAX.
+
+    The teacher (fixed wording, as in the SFT traces) stops short of done(): where it would
+    end the episode, the state is handed over, so the policy decides whether to stop.
+    """
+    env = new_episode(seed)
+    teacher = TeacherBackend(TeacherConfig(varied_wording=False, list_goal_objects=True))
+    for _ in range(random.Random(seed).randint(0, TEACHER_PREFIX_MAX)):
+        if env.finished():
+            break
+        answer = teacher.decide(env.decision_input())
+        if answer.action == "done":
+            break
+        env.execute(Completion(answer.raw_text, answer.generated_tokens))
+    return env

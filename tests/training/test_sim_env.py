@@ -4,17 +4,17 @@ from __future__ import annotations
 
 import pytest
 
-from localnav_ros.decider import DeciderConfig, decision_input, make_backend
+from localnav_ros.decider import DeciderConfig, make_backend
 from localnav_ros.training import GrpoConfig, RewardConfig, TrainingError, build_policy, outcome_scorer, run_grpo
 from localnav_ros.training.grpo import Completion
-from localnav_ros.training.sim_env import SimEpisodeEnv, new_episode
+from localnav_ros.training.sim_env import SimEpisodeEnv, new_episode, new_late_episode
 
 pytestmark = pytest.mark.slow  # each test runs the whole graph in a simulated home
 
 
 def teacher_answer(env: SimEpisodeEnv) -> Completion:
     """What the scripted teacher answers the waiting prompt with."""
-    answer = make_backend(DeciderConfig(backend="teacher")).decide(decision_input(env._prompt, 1)).raw_text
+    answer = make_backend(DeciderConfig(backend="teacher")).decide(env.decision_input()).raw_text
     return Completion(answer, 40)
 
 
@@ -45,6 +45,14 @@ def test_a_fork_runs_apart_from_its_parent():
     assert garbled.episode_state == "running" and not garbled.goal_in_graph_after  # an invalid answer is asked again
     explored = env.execute(teacher_answer(env))
     assert explored.episode_state == "running" and explored.new_nodes > 0 and env.prompt() != prompt
+
+
+def test_a_late_episode_hands_over_where_the_teacher_would_stop():
+    env = new_late_episode(0)  # seed 0 draws a prefix of 6 decisions; the teacher's episode is shorter
+    assert not env.finished() and env.run.results == []
+    assert "done(" in teacher_answer(env).text
+    assert env.fork().execute(teacher_answer(env)).episode_state == "success"
+    assert env.fork().execute(Completion("<ACTION> find_new_rooms() </ACTION>", 8)).episode_state == "running"
 
 
 def test_an_episode_with_more_than_one_goal_is_refused():
