@@ -12,10 +12,11 @@ from __future__ import annotations
 
 import enum
 import math
-from dataclasses import dataclass, replace
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
+from localnav_ros.navigation.obstacle_memory import CameraMount, MemoryConfig
 from localnav_ros.navigation.sru_errors import NavigationError
 
 
@@ -58,13 +59,18 @@ class SafetyConfig:
     enable_timeout_s None means the enable input latches (a switch); a number makes it a
     deadman that must be refreshed within that time. goal_timeout_s is generous because a
     goal is published once per navigator decision; the navigator re-sends it to keep it alive.
+    camera_height_m and camera_pitch_down_rad place the camera above the floor, so the obstacle
+    memory can tell floor from obstacle; memory.duration_s 0 turns the memory off.
     """
 
     limits: PlatformLimits = QUADRUPED_LIMITS
     stop_distance_m: float = 0.4
     robot_half_width_m: float = 0.2
     camera_forward_offset_m: float = 0.0
+    camera_height_m: float = 0.6
+    camera_pitch_down_rad: float = 0.0
     horizontal_fov_rad: float = math.radians(100.0)
+    memory: MemoryConfig = field(default_factory=MemoryConfig)
     depth_timeout_s: float = 0.5
     odom_timeout_s: float = 0.5
     goal_timeout_s: float = 60.0
@@ -72,6 +78,12 @@ class SafetyConfig:
     enable_timeout_s: float | None = None
     nominal_period_s: float = 0.2
     max_rate_limit_dt_s: float = 0.5
+
+    @property
+    def mount(self) -> CameraMount:
+        """The camera's place on the base, for the obstacle memory."""
+        return CameraMount(self.camera_forward_offset_m, self.camera_height_m, self.camera_pitch_down_rad,
+                           self.horizontal_fov_rad)
 
 
 @dataclass(frozen=True)
@@ -85,6 +97,7 @@ class SafetyInputs:
     enabled: bool
     enable_stamp_ns: int | None
     depth_m: np.ndarray | None
+    remembered_xy_m: np.ndarray | None = None  # (N, 2) body-frame obstacle points no longer in view
 
 
 @dataclass(frozen=True)
@@ -126,16 +139,29 @@ def corridor_clearance_m(config: SafetyConfig, depth_m: np.ndarray, direction_ra
     return float(along[hit].min()) if hit.any() else math.inf
 
 
-def _obstacle_reason(config: SafetyConfig, depth_m: np.ndarray | None, command: np.ndarray) -> SafetyReason:
+def points_clearance_m(config: SafetyConfig, points_xy_m: np.ndarray, direction_rad: float) -> float:
+    """Distance along direction_rad to the nearest body-frame point (N, 2) in the robot-wide
+    corridor, or +inf when none is there."""
+    x, y = points_xy_m[:, 0], points_xy_m[:, 1]
+    along = x * math.cos(direction_rad) + y * math.sin(direction_rad)
+    across = np.abs(-x * math.sin(direction_rad) + y * math.cos(direction_rad))
+    hit = (along > 0.0) & (across < config.robot_half_width_m)
+    return float(along[hit].min()) if hit.any() else math.inf
+
+
+def _obstacle_reason(config: SafetyConfig, inputs: SafetyInputs, command: np.ndarray) -> SafetyReason:
     speed = math.hypot(command[0], command[1])
     if speed < 1e-3:
         return SafetyReason.OK
     direction = math.atan2(command[1], command[0])
     if abs(direction) > config.horizontal_fov_rad / 2.0:
         return SafetyReason.UNSEEN_DIRECTION
-    if depth_m is not None and corridor_clearance_m(config, depth_m, direction) < config.stop_distance_m:
-        return SafetyReason.OBSTACLE
-    return SafetyReason.OK
+    clearance_m = math.inf
+    if inputs.depth_m is not None:
+        clearance_m = corridor_clearance_m(config, inputs.depth_m, direction)
+    if inputs.remembered_xy_m is not None and len(inputs.remembered_xy_m):
+        clearance_m = min(clearance_m, points_clearance_m(config, inputs.remembered_xy_m, direction))
+    return SafetyReason.OBSTACLE if clearance_m < config.stop_distance_m else SafetyReason.OK
 
 
 def input_reason(config: SafetyConfig, inputs: SafetyInputs) -> SafetyReason:
@@ -169,7 +195,7 @@ def apply_safety(config: SafetyConfig, inputs: SafetyInputs, command: np.ndarray
     target = np.array([np.clip(proposed[0], -lim.max_backward_mps, lim.max_forward_mps),
                        np.clip(proposed[1], -lim.max_lateral_mps, lim.max_lateral_mps),
                        np.clip(proposed[2], -lim.max_yaw_rps, lim.max_yaw_rps)])
-    reason = _obstacle_reason(config, inputs.depth_m, target)
+    reason = _obstacle_reason(config, inputs, target)
     if reason is not SafetyReason.OK:
         target[:2] = 0.0
     previous = np.asarray(state.last_command, dtype=float)

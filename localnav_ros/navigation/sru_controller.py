@@ -9,11 +9,12 @@ fresh, so its recurrent memory never integrates a stale view; its state is reset
 from __future__ import annotations
 
 import enum
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Protocol
 
 import numpy as np
 
+from localnav_ros.navigation.obstacle_memory import ObstacleMemory, obstacle_points
 from localnav_ros.navigation.safety import (
     SafetyConfig,
     SafetyInputs,
@@ -86,6 +87,9 @@ class PlannerController:
         self._enable: tuple[bool, int] | None = None
         self._safety = SafetyState()
         self._reached = False
+        self._memory = ObstacleMemory(config.safety.memory)
+        self._remembered_stamp_ns: int | None = None
+        self._stalled_ticks = 0
 
     def set_goal(self, goal_odom_m: np.ndarray, goal_id: str, stamp_ns: int) -> None:
         """A goal in the odom frame: a new position resets the policy memory; the same position
@@ -145,9 +149,31 @@ class PlannerController:
         T_odom_body, lin_vel, ang_vel, _ = self._odom
         state = planner_state(T_odom_body, lin_vel, ang_vel, np.asarray(self._safety.last_command), self._goal[0])
         proposal = self.source.step(self._depth[0], state)
+        inputs = replace(inputs, remembered_xy_m=self._remembered_obstacles(T_odom_body, lin_vel, now_ns))
         result = apply_safety(self.config.safety, inputs, proposal, self._safety)
         self._safety = result.state
         return PlannerOutput(result.command, _STATE_OF_REASON[result.reason], distance_m, result.reason, goal_id)
+
+    def _remembered_obstacles(self, T_odom_body: np.ndarray, lin_vel_body_mps: np.ndarray,
+                              now_ns: int) -> np.ndarray:
+        """Obstacle points of recent depth frames (this one added once) and of stalls, in the
+        current body frame."""
+        safety = self.config.safety
+        memory = safety.memory
+        if memory.duration_s <= 0.0:
+            return np.zeros((0, 2))
+        depth_m, stamp_ns = self._depth
+        if stamp_ns != self._remembered_stamp_ns:
+            self._memory.add(obstacle_points(safety.mount, memory, depth_m), T_odom_body, stamp_ns)
+            self._remembered_stamp_ns = stamp_ns
+        pushed = np.asarray(self._safety.last_command[:2])
+        pushing = np.linalg.norm(pushed) >= memory.stall_command_mps
+        stalled = pushing and np.linalg.norm(lin_vel_body_mps[:2]) < memory.stall_speed_mps
+        self._stalled_ticks = self._stalled_ticks + 1 if stalled else 0
+        if self._stalled_ticks >= memory.stall_ticks:
+            bump = pushed / np.linalg.norm(pushed) * 0.9 * safety.stop_distance_m
+            self._memory.add(bump[None, :], T_odom_body, now_ns)
+        return self._memory.points(T_odom_body, now_ns)
 
     def _stop(self, now_ns: int, state: PlannerState, distance_m: float, reason: SafetyReason,
               goal_id: str) -> PlannerOutput:

@@ -26,6 +26,7 @@ from localnav_ros.sim.navgrid import NavGrid
 from localnav_ros.sim.render import Renderer
 
 NS = 1_000_000_000
+ROBOT_RADIUS_M = 0.25  # the sim base is a disc this wide on the navigation grid that judges collisions
 
 
 @dataclass(frozen=True)
@@ -40,8 +41,13 @@ class PointGoalEpisode:
 
 
 def _sim_controller() -> ControllerConfig:
-    """The node's defaults, with the obstacle check measured from the sim camera's mount."""
-    return ControllerConfig(safety=SafetyConfig(camera_forward_offset_m=QuadrupedConfig().camera_forward_m))
+    """The node's defaults, with the sim camera's mount and a corridor as wide as the sim base
+    (the navigation grid's robot radius)."""
+    agent = QuadrupedConfig()
+    return ControllerConfig(safety=SafetyConfig(camera_forward_offset_m=agent.camera_forward_m,
+                                                camera_height_m=agent.camera_height_m,
+                                                camera_pitch_down_rad=agent.pitch_rad,
+                                                robot_half_width_m=ROBOT_RADIUS_M))
 
 
 @dataclass(frozen=True)
@@ -75,7 +81,7 @@ class EpisodeResult:
 class SimWorld:
     """One generated home with its navigation grid and a depth renderer at render_scale of the ZED.
 
-    navgrid (robot radius 0.25 m) judges collisions; planning_grids, inflated more, are what
+    navgrid (robot radius ROBOT_RADIUS_M) judges collisions; planning_grids, inflated more, are what
     the expert plans on (the most inflated one that connects start and goal), so its paths keep
     a margin from walls where the home allows instead of grazing them.
     """
@@ -87,7 +93,7 @@ class SimWorld:
                                            k.fx * render_scale, k.fy * render_scale,
                                            k.cx * render_scale, k.cy * render_scale)
         self.home = generate_home(home_seed)
-        self.navgrid = NavGrid.from_home(self.home)
+        self.navgrid = NavGrid.from_home(self.home, robot_radius_m=ROBOT_RADIUS_M)
         self.planning_grids = tuple(NavGrid.from_home(self.home, robot_radius_m=r) for r in planning_radii_m)
         self.renderer = Renderer(self.home, self.intrinsics)
 
