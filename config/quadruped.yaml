@@ -37,6 +37,10 @@ sru_planner:
     rate_hz: 5.0                           # SRU deployment rate
     goal_tolerance_m: 0.75
     camera_forward_offset_m: 0.30          # camera ahead of base_link: match mount_x_m of the launch file
+    camera_height_m: 0.60                  # camera above the floor, standing: base_link height + mount_z_m; measure yours
+    camera_pitch_down_deg: 10.0            # match mount_pitch_deg of the launch file
+    obstacle_memory_s: 3.0                 # obstacles out of view still stop the base for this long
+    stall_ticks: 2                         # ticks commanded but not moving before the direction counts as blocked
     robot_half_width_m: 0.2
     stop_distance_m: 0.4
     require_enable: true

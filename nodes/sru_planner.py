@@ -13,6 +13,7 @@ from pathlib import Path
 import numpy as np
 
 from localnav_ros.msgs import MsgError, depth_to_metres, header, image_to_numpy, make, pose_msg_to_matrix, stamp_to_ns
+from localnav_ros.navigation.obstacle_memory import MemoryConfig
 from localnav_ros.navigation.safety import PLATFORM_LIMITS, SafetyConfig
 from localnav_ros.navigation.sru_controller import ControllerConfig, PlannerController
 from localnav_ros.navigation.sru_model import DEFAULT_WEIGHTS, SruPlanner
@@ -35,6 +36,10 @@ class SruPlannerNode(Node):
             stop_distance_m=self.declare_parameter("stop_distance_m", 0.4),
             robot_half_width_m=self.declare_parameter("robot_half_width_m", 0.2),
             camera_forward_offset_m=self.declare_parameter("camera_forward_offset_m", 0.3),
+            camera_height_m=self.declare_parameter("camera_height_m", 0.6),
+            camera_pitch_down_rad=math.radians(self.declare_parameter("camera_pitch_down_deg", 0.0)),
+            memory=MemoryConfig(duration_s=self.declare_parameter("obstacle_memory_s", 3.0),
+                                stall_ticks=self.declare_parameter("stall_ticks", 2)),
             horizontal_fov_rad=math.radians(self.declare_parameter("horizontal_fov_deg", 100.0)),
             depth_timeout_s=self.declare_parameter("depth_timeout_s", 0.5),
             odom_timeout_s=self.declare_parameter("odom_timeout_s", 0.5),

@@ -43,7 +43,8 @@ class MemoryConfig:
     max_height_m: float = 1.0
     # A base that does not move while commanded to has hit something the camera never saw (a
     # door jamb beside the shoulder): after stall_ticks such ticks, an obstacle is remembered
-    # just inside the stop distance (0.9 of it) in the direction it was pushing.
+    # just inside the stop distance (0.9 of it) in the direction it was pushing. stall_ticks 0
+    # turns this off, for a handheld rig whose operator may ignore the command.
     stall_command_mps: float = 0.2
     stall_speed_mps: float = 0.05
     stall_ticks: int = 2
@@ -61,15 +62,18 @@ def obstacle_points(mount: CameraMount, config: MemoryConfig, depth_m: np.ndarra
     height, width = depth.shape
     stride = max(1, math.ceil(width / _MAX_COLUMNS))
     rows, cols = np.arange(0, height, stride), np.arange(0, width, stride)
-    z = depth[np.ix_(rows, cols)]
+    sampled = depth[np.ix_(rows, cols)].astype(np.float64)
+    valid = np.isfinite(sampled) & (sampled > 0.0)
     focal_px = (width / 2.0) / math.tan(mount.horizontal_fov_rad / 2.0)
-    right = z * ((cols - (width - 1) / 2.0) / focal_px)[None, :]
-    down = z * ((rows - (height - 1) / 2.0) / focal_px)[:, None]
+    v, u = np.nonzero(valid)
+    z = sampled[valid]
+    right = z * (cols[u] - (width - 1) / 2.0) / focal_px
+    down = z * (rows[v] - (height - 1) / 2.0) / focal_px
     c, s = math.cos(mount.pitch_down_rad), math.sin(mount.pitch_down_rad)
     forward = mount.forward_m + z * c - down * s
     above_floor = mount.height_m - (down * c + z * s)
-    keep = np.isfinite(z) & (z > 0.0) & (above_floor > config.min_height_m) & (above_floor < config.max_height_m)
-    return np.stack([forward[keep], -right[keep]], axis=1).astype(np.float64)
+    keep = (above_floor > config.min_height_m) & (above_floor < config.max_height_m)
+    return np.stack([forward[keep], -right[keep]], axis=1)
 
 
 class ObstacleMemory:

@@ -170,7 +170,7 @@ class PlannerController:
         pushing = np.linalg.norm(pushed) >= memory.stall_command_mps
         stalled = pushing and np.linalg.norm(lin_vel_body_mps[:2]) < memory.stall_speed_mps
         self._stalled_ticks = self._stalled_ticks + 1 if stalled else 0
-        if self._stalled_ticks >= memory.stall_ticks:
+        if 0 < memory.stall_ticks <= self._stalled_ticks:
             bump = pushed / np.linalg.norm(pushed) * 0.9 * safety.stop_distance_m
             self._memory.add(bump[None, :], T_odom_body, now_ns)
         return self._memory.points(T_odom_body, now_ns)

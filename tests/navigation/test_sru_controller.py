@@ -81,3 +81,23 @@ def test_no_goal_is_idle_and_a_bad_goal_is_refused():
     assert controller.tick(0).state is PlannerState.IDLE
     with pytest.raises(NavigationError, match="nan"):
         controller.set_goal(np.array([np.nan, 0.0, 0.0]), "g", 0)
+
+
+def test_a_base_that_stalls_while_pushing_stops_pushing_that_way():
+    """Commanded forward, measured still (an obstacle the camera never saw): after the stall
+    ticks the direction is remembered as blocked, with a clear view."""
+    controller = PlannerController(ControllerConfig(), CountingSource())
+    controller.set_goal(np.array([5.0, 0.0, 0.0]), "g", 0)
+    reasons = []
+    for k in range(1, 6):
+        _fed(controller, k * 200 * MS)  # zero measured velocity every tick
+        reasons.append(controller.tick(k * 200 * MS).reason)
+    assert reasons[:2] == [SafetyReason.OK, SafetyReason.OK]
+    assert SafetyReason.OBSTACLE in reasons
+    moving = PlannerController(ControllerConfig(), CountingSource())
+    moving.set_goal(np.array([5.0, 0.0, 0.0]), "g", 0)
+    for k in range(1, 6):
+        moving.on_depth(np.full((40, 64), 5.0, np.float32), k * 200 * MS)
+        moving.on_odom(np.eye(4), np.array([0.4, 0.0, 0.0]), np.zeros(3), k * 200 * MS)
+        moving.on_enable(True, k * 200 * MS)
+        assert moving.tick(k * 200 * MS).reason is SafetyReason.OK
