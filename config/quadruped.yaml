@@ -41,6 +41,7 @@ sru_planner:
     camera_pitch_down_deg: 10.0            # match mount_pitch_deg of the launch file
     obstacle_memory_s: 3.0                 # obstacles out of view still stop the base for this long
     stall_ticks: 2                         # ticks commanded but not moving before the direction counts as blocked
+    max_deflection_deg: 25.0               # a blocked move turns up to this far to a clear direction; 0 stops instead
     robot_half_width_m: 0.2
     stop_distance_m: 0.4
     require_enable: true

@@ -6,7 +6,8 @@
 Episodes have 2-10 m geodesic distance in homes whose seeds the training never saw; the
 privileged expert runs the same episodes as the reference. Both go through the same controller
 (goal tolerance 0.75 m, quadruped safety layer). Step time is preprocessing (a 640x360 ZED
-depth image down to 40x64) plus one network step, measured against the 200 ms control period.
+depth image down to 40x64) plus one network step, measured against the 200 ms control period;
+the whole controller tick (that plus the safety layer and its obstacle memory) is timed too.
 Last line: `BENCH planner key=value ...`.
 """
 
@@ -21,6 +22,7 @@ import numpy as np
 import torch
 
 from localnav_ros.navigation.expert import ExpertConfig
+from localnav_ros.navigation.sru_controller import ControllerConfig, PlannerController
 from localnav_ros.navigation.sru_dagger import ImitationSource
 from localnav_ros.navigation.sru_model import DEFAULT_WEIGHTS, SruPlanner
 from localnav_ros.navigation.sru_rollout import EpisodeResult, RolloutConfig, SimWorld, run_episode, sample_episodes
@@ -55,6 +57,27 @@ def step_time_ms(planner: SruPlanner, repeats: int) -> tuple[float, float]:
     return statistics.median(wall), statistics.median(cpu)
 
 
+def tick_time_ms(planner: SruPlanner, repeats: int) -> float:
+    """Median wall time (ms) of a whole controller tick on a 640x360 depth image: the network
+    step plus the safety layer with its obstacle memory, while the base drives forward."""
+    rng = np.random.default_rng(1)
+    controller = PlannerController(ControllerConfig(), planner)
+    controller.set_goal(np.array([50.0, 0.0, 0.0]), "bench", 0)
+    wall = []
+    for k in range(1, repeats + 1):
+        now_ns = k * 200_000_000
+        T = np.eye(4)
+        T[0, 3] = 0.1 * k
+        controller.on_depth(rng.uniform(0.3, 8.0, (360, 640)).astype(np.float32), now_ns)
+        controller.on_odom(T, np.array([0.5, 0.0, 0.0]), np.zeros(3), now_ns)
+        controller.on_enable(True, now_ns)
+        t = time.perf_counter()
+        controller.tick(now_ns)
+        wall.append((time.perf_counter() - t) * 1e3)
+    planner.reset()
+    return statistics.median(wall)
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--quick", action="store_true", help="10 episodes in 5 homes")
@@ -75,16 +98,19 @@ def main() -> None:
             expert_results.append(run_episode(world, episode, expert, rollout, pose_listener=expert.observe_pose))
     policy, expert = summarise(policy_results), summarise(expert_results)
     step_ms, step_cpu_ms = step_time_ms(planner, 50 if args.quick else 300)
+    tick_ms = tick_time_ms(planner, 50 if args.quick else 300)
     print(f"{len(policy_results)} episodes in {len(homes)} unseen homes, {time.monotonic() - t0:.0f} s")
     print(f"  planner: success {policy['sr']:.1%}, SPL {policy['spl']:.3f}, steps in collision {policy['collision_pct']:.2f}%")
     print(f"  expert:  success {expert['sr']:.1%}, SPL {expert['spl']:.3f}, steps in collision {expert['collision_pct']:.2f}%")
     print(f"  planner/expert: success {policy['sr'] / max(expert['sr'], 1e-9):.2f}, SPL {policy['spl'] / max(expert['spl'], 1e-9):.2f}")
     print(f"  step (preprocess + network, {args.threads} thread): median {step_ms:.2f} ms = "
           f"{step_ms / CONTROL_PERIOD_MS:.1%} of the {CONTROL_PERIOD_MS:.0f} ms control period (CPU time {step_cpu_ms:.2f} ms)")
+    print(f"  whole controller tick (step + safety layer with obstacle memory): median {tick_ms:.2f} ms = "
+          f"{tick_ms / CONTROL_PERIOD_MS:.1%} of the period")
     print(f"BENCH planner episodes={len(policy_results)} sr={policy['sr']:.3f} spl={policy['spl']:.3f} "
           f"collision_pct={policy['collision_pct']:.2f} expert_sr={expert['sr']:.3f} expert_spl={expert['spl']:.3f} "
           f"expert_collision_pct={expert['collision_pct']:.2f} step_ms={step_ms:.2f} step_cpu_ms={step_cpu_ms:.2f} "
-          f"step_fraction_of_period={step_ms / CONTROL_PERIOD_MS:.4f}")
+          f"step_fraction_of_period={step_ms / CONTROL_PERIOD_MS:.4f} tick_ms={tick_ms:.2f}")
 
 
 if __name__ == "__main__":

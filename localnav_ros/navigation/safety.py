@@ -5,7 +5,9 @@ goal, then an obstacle closer than the stop distance in the swept corridor of th
 motion, in the current depth image or among the remembered points (obstacles that left the
 view or were bumped into, see obstacle_memory); what passes is clipped to the platform's velocity limits and rate-limited by its
 acceleration limits. Stops are immediate (never rate-limited): a stale sensor must stop the
-robot now. An obstacle stops translation only, so the planner can still turn away. Time is
+robot now. An obstacle stops translation only, so the planner can still turn away, unless a
+direction a little to the side is clear: then the translation is turned there (deflected) so
+the base slides past a corner instead of freezing in front of it. Time is
 passed in (nanoseconds on the caller's clock); nothing here reads a clock.
 """
 
@@ -30,6 +32,7 @@ class SafetyReason(enum.Enum):
     STALE_ODOM = "stale_odom"
     STALE_GOAL = "stale_goal"
     OBSTACLE = "obstacle"
+    DEFLECTED = "deflected"
     UNSEEN_DIRECTION = "unseen_direction"
 
 
@@ -72,6 +75,11 @@ class SafetyConfig:
     camera_pitch_down_rad: float = 0.0
     horizontal_fov_rad: float = math.radians(100.0)
     memory: MemoryConfig = field(default_factory=MemoryConfig)
+    # A blocked translation is turned by up to this much (in deflection_step_rad steps, toward
+    # the side the command turns to first) to the nearest clear direction in view, its speed
+    # scaled by the cosine of the turn; 0 stops instead.
+    max_deflection_rad: float = math.radians(25.0)
+    deflection_step_rad: float = math.radians(5.0)
     depth_timeout_s: float = 0.5
     odom_timeout_s: float = 0.5
     goal_timeout_s: float = 60.0
@@ -150,6 +158,33 @@ def points_clearance_m(config: SafetyConfig, points_xy_m: np.ndarray, direction_
     return float(along[hit].min()) if hit.any() else math.inf
 
 
+def _deflected(config: SafetyConfig, inputs: SafetyInputs, command: np.ndarray) -> np.ndarray | None:
+    """The blocked command with its translation turned to the nearest clear direction, or None.
+
+    Candidates are screened on the remembered points (which hold the current frame's
+    obstacles) and the first that passes is confirmed by the full check, so a deflection costs
+    about one more full check of the depth image.
+    """
+    speed = math.hypot(command[0], command[1])
+    direction = math.atan2(command[1], command[0])
+    lim = config.limits
+    points = inputs.remembered_xy_m if inputs.remembered_xy_m is not None else np.zeros((0, 2))
+    first = 1.0 if command[2] >= 0.0 else -1.0
+    for k in range(1, int(config.max_deflection_rad / config.deflection_step_rad + 1e-9) + 1):
+        for side in (first, -first):
+            turn = side * k * config.deflection_step_rad
+            angle = direction + turn
+            candidate = np.array([speed * math.cos(turn) * math.cos(angle), speed * math.cos(turn) * math.sin(angle),
+                                  command[2]])
+            candidate[0] = np.clip(candidate[0], -lim.max_backward_mps, lim.max_forward_mps)
+            candidate[1] = np.clip(candidate[1], -lim.max_lateral_mps, lim.max_lateral_mps)
+            screened = abs(angle) <= config.horizontal_fov_rad / 2.0 and (
+                not len(points) or points_clearance_m(config, points, angle) >= config.stop_distance_m)
+            if screened and _obstacle_reason(config, inputs, candidate) is SafetyReason.OK:
+                return candidate
+    return None
+
+
 def _obstacle_reason(config: SafetyConfig, inputs: SafetyInputs, command: np.ndarray) -> SafetyReason:
     speed = math.hypot(command[0], command[1])
     if speed < 1e-3:
@@ -197,7 +232,11 @@ def apply_safety(config: SafetyConfig, inputs: SafetyInputs, command: np.ndarray
                        np.clip(proposed[1], -lim.max_lateral_mps, lim.max_lateral_mps),
                        np.clip(proposed[2], -lim.max_yaw_rps, lim.max_yaw_rps)])
     reason = _obstacle_reason(config, inputs, target)
-    if reason is not SafetyReason.OK:
+    if reason is SafetyReason.OBSTACLE and config.max_deflection_rad > 0.0:
+        deflected = _deflected(config, inputs, target)
+        if deflected is not None:
+            target, reason = deflected, SafetyReason.DEFLECTED
+    if reason not in (SafetyReason.OK, SafetyReason.DEFLECTED):
         target[:2] = 0.0
     previous = np.asarray(state.last_command, dtype=float)
     if state.last_stamp_ns is None:
@@ -206,7 +245,7 @@ def apply_safety(config: SafetyConfig, inputs: SafetyInputs, command: np.ndarray
         dt_s = min(max(now - state.last_stamp_ns, 0) / 1e9, config.max_rate_limit_dt_s)
     step = np.array([lim.max_linear_accel_mps2, lim.max_linear_accel_mps2, lim.max_yaw_accel_rps2]) * dt_s
     out = previous + np.clip(target - previous, -step, step)
-    if reason is not SafetyReason.OK:
+    if reason not in (SafetyReason.OK, SafetyReason.DEFLECTED):
         out[:2] = 0.0
     result = (float(out[0]), float(out[1]), float(out[2]))
     return SafetyResult(result, reason, replace(state, last_command=result, last_stamp_ns=now))

@@ -39,6 +39,7 @@ class PlannerState(enum.IntEnum):
 
 _STATE_OF_REASON = {
     SafetyReason.OK: PlannerState.MOVING,
+    SafetyReason.DEFLECTED: PlannerState.MOVING,
     SafetyReason.DISABLED: PlannerState.BLOCKED,
     SafetyReason.OBSTACLE: PlannerState.BLOCKED,
     SafetyReason.UNSEEN_DIRECTION: PlannerState.BLOCKED,

@@ -64,6 +64,36 @@ def test_a_remembered_point_stops_translation_only_in_the_corridor(point, reason
     now = 10_000 * MS
     inputs = SafetyInputs(now, now - 50 * MS, now - 20 * MS, now - 1000 * MS, True, now - 100 * MS,
                           np.full((40, 64), 5.0, np.float32), remembered_xy_m=np.array([point]))
-    result = apply_safety(SafetyConfig(), inputs, (1.0, 0.0, 0.5), SafetyState((1.0, 0.0, 0.0), now - 200 * MS))
+    config = SafetyConfig(max_deflection_rad=0.0)
+    result = apply_safety(config, inputs, (1.0, 0.0, 0.5), SafetyState((1.0, 0.0, 0.0), now - 200 * MS))
     assert result.reason is reason
     assert (result.command[0] == 0.0) == (reason is SafetyReason.OBSTACLE)
+
+
+def _blocked_ahead(config: SafetyConfig, command, depth_m=None):
+    now = 10_000 * MS
+    depth = np.full((40, 64), 5.0, np.float32) if depth_m is None else depth_m
+    inputs = SafetyInputs(now, now - 50 * MS, now - 20 * MS, now - 1000 * MS, True, now - 100 * MS, depth,
+                          remembered_xy_m=np.array([[0.35, 0.0]]))
+    return apply_safety(config, inputs, command, SafetyState((0.5, 0.0, 0.0), now - 200 * MS))
+
+
+def test_a_blocked_translation_turns_toward_the_side_the_command_turns_to():
+    wide = SafetyConfig(max_deflection_rad=math.radians(45.0))
+    left = _blocked_ahead(wide, (0.5, 0.0, 0.3))
+    assert left.reason is SafetyReason.DEFLECTED
+    vx, vy, wz = left.command
+    assert vx > 0.0 and vy > 0.0 and wz > 0.0
+    turn = math.atan2(vy, vx)
+    assert math.radians(35.0) <= turn <= math.radians(45.0)  # the point leaves the 0.2 m corridor past 35
+    assert math.hypot(vx, vy) == pytest.approx(0.5 * math.cos(turn), rel=1e-6)  # slower by the cosine of the turn
+    right = _blocked_ahead(wide, (0.5, 0.0, -0.3))
+    assert right.reason is SafetyReason.DEFLECTED and right.command[1] < 0.0
+
+
+def test_without_deflection_or_without_a_clear_direction_the_base_stops():
+    assert _blocked_ahead(SafetyConfig(max_deflection_rad=0.0), (0.5, 0.0, 0.3)).reason is SafetyReason.OBSTACLE
+    assert _blocked_ahead(SafetyConfig(max_deflection_rad=math.radians(25.0)), (0.5, 0.0, 0.3)).reason is SafetyReason.OBSTACLE
+    wall = np.full((40, 64), 0.1, np.float32)  # 0.4 m from the base centre across the whole view
+    stopped = _blocked_ahead(SafetyConfig(camera_forward_offset_m=0.3), (0.5, 0.0, 0.3), wall)
+    assert stopped.reason is SafetyReason.OBSTACLE and stopped.command[:2] == (0.0, 0.0)
