@@ -16,7 +16,7 @@ from __future__ import annotations
 
 import logging
 import time
-from dataclasses import asdict, dataclass, field
+from dataclasses import asdict, dataclass, field, replace
 
 import numpy as np
 import torch
@@ -40,9 +40,9 @@ _PROPRIO_MASK[9:12] = 1.0
 class TrainConfig:
     """Everything a training run depends on; stored inside the checkpoint."""
 
-    # Seed 1 is the best of seeds 0-3 on 60 validation episodes (0.47, 0.57, 0.53, 0.40 success):
-    # the recipe's result depends on the seed by more than any recipe change tried so far.
-    seed: int = 1
+    # Seed 0 is the better of seeds 0-1 on 60 validation episodes (0.73, 0.60 success, with the
+    # node's safety layer): the recipe's result depends on the seed by more than most recipe changes.
+    seed: int = 0
     train_home_seeds: tuple[int, ...] = tuple(range(1000, 1020))
     episodes_per_home: int = 5
     dagger_betas: tuple[float, ...] = (1.0, 0.5, 0.2, 0.0)
@@ -52,7 +52,9 @@ class TrainConfig:
     vae_lr: float = 1e-3
     vae_kl_weight: float = 1e-3
     bc_epochs: tuple[int, ...] = (120, 25, 25, 25)
-    bc_batch: int = 32
+    # Episodes per gradient step: 8 gives 3.6x the steps of 32 for 1.7x the time, and fits the
+    # training homes better (pure-policy rollout success 0.44-0.60 against 0.39-0.50).
+    bc_batch: int = 8
     bc_lr: float = 1e-3
     # Noise on the velocity and last-command entries of the state while cloning: expert commands
     # change slowly, so without it the policy learns to repeat its last command (the copycat
@@ -60,6 +62,9 @@ class TrainConfig:
     state_noise_std: float = 0.3
     # One thread: on a shared 2-core machine a second thread mostly waits and slows everything.
     torch_threads: int = 1
+    # The safety layer's deflection in the training rollouts; 0: blocked moves stop, so the states
+    # visited (and labelled) follow from the policy's own commands.
+    rollout_deflection_rad: float = 0.0
     policy: SruPolicyConfig = field(default_factory=lambda: SruPolicyConfig(encoder_width=16))
     expert: ExpertConfig = field(default_factory=ExpertConfig)
 
@@ -162,7 +167,10 @@ def train_bc(policy: SruPolicy, data: list[tuple[torch.Tensor, Trajectory]], epo
 
 def train(config: TrainConfig, rollout: RolloutConfig | None = None) -> TrainResult:
     """The whole recipe of the module docstring."""
-    rollout = rollout or RolloutConfig(max_steps=config.max_steps)
+    if rollout is None:
+        rollout = RolloutConfig(max_steps=config.max_steps)
+        safety = replace(rollout.controller.safety, max_deflection_rad=config.rollout_deflection_rad)
+        rollout = replace(rollout, controller=replace(rollout.controller, safety=safety))
     torch.manual_seed(config.seed)
     torch.set_num_threads(config.torch_threads)
     generator = torch.Generator().manual_seed(config.seed)
