@@ -1,7 +1,8 @@
 # Parameters of this bag's regression replays, on top of config/replay.yaml: the quadruped graph
 # (point goals for the SRU planner, which publishes /cmd_vel) without the operator's deadman, since
 # a bag has no /localnav/enable. The bag's frames come every 0.6 s, so depth and odometry count as
-# stale only after 1 s (a live ZED2i publishes at 15 Hz and keeps the 0.5 s default).
+# stale only after 1 s (a live ZED2i publishes at 15 Hz and keeps the 0.5 s default). The recorded
+# base moved as it was driven then, not as the planner now commands, so the stall check is off.
 navigator:
   ros__parameters:
     mode: robot
@@ -11,3 +12,4 @@ sru_planner:
     require_enable: false
     depth_timeout_s: 1.0
     odom_timeout_s: 1.0
+    stall_ticks: 0
