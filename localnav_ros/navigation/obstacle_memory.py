@@ -27,10 +27,10 @@ _CELL_M = 0.05  # points of one frame are thinned to one per cell of this size
 class CameraMount:
     """Where the depth camera is on the base: ahead of its centre, above the floor, pitched down."""
 
-    forward_m: float = 0.0
-    height_m: float = 0.6
-    pitch_down_rad: float = 0.0
-    horizontal_fov_rad: float = math.radians(100.0)
+    forward_m: float
+    height_m: float
+    pitch_down_rad: float
+    horizontal_fov_rad: float
 
 
 @dataclass(frozen=True)

@@ -3,12 +3,13 @@
 Checks in order, first failure wins: the enable (deadman) input, stale depth, odometry and
 goal, then an obstacle closer than the stop distance in the swept corridor of the commanded
 motion, in the current depth image or among the remembered points (obstacles that left the
-view or were bumped into, see obstacle_memory); what passes is clipped to the platform's velocity limits and rate-limited by its
-acceleration limits. Stops are immediate (never rate-limited): a stale sensor must stop the
-robot now. An obstacle stops translation only, so the planner can still turn away, unless a
-direction a little to the side is clear: then the translation is turned there (deflected) so
-the base slides past a corner instead of freezing in front of it. Time is
-passed in (nanoseconds on the caller's clock); nothing here reads a clock.
+view or were bumped into, see obstacle_memory); what passes is clipped to the platform's
+velocity limits and rate-limited by its acceleration limits. Stops are immediate (never
+rate-limited): a stale sensor must stop the robot now. An obstacle stops translation only, so
+the planner can still turn away, unless a direction a little to the side is clear: then the
+translation is turned there (deflected), so the base slides past a corner instead of freezing
+in front of it. Time is passed in (nanoseconds on the caller's clock); nothing here reads a
+clock.
 """
 
 from __future__ import annotations
