@@ -131,6 +131,16 @@ def _stale(now_ns: int, stamp_ns: int | None, timeout_s: float) -> bool:
     return stamp_ns is None or now_ns - stamp_ns > timeout_s * 1e9
 
 
+def _nearest_in_corridor(config: SafetyConfig, forward: np.ndarray, left: np.ndarray, direction_rad: float,
+                         valid: np.ndarray | bool = True) -> float:
+    """Distance along direction_rad to the nearest valid body-frame point (forward, left) in the
+    robot-wide corridor ahead, or +inf when none is there."""
+    along = forward * math.cos(direction_rad) + left * math.sin(direction_rad)
+    across = np.abs(-forward * math.sin(direction_rad) + left * math.cos(direction_rad))
+    hit = valid & (along > 0.0) & (across < config.robot_half_width_m)
+    return float(along[hit].min()) if hit.any() else math.inf
+
+
 def corridor_clearance_m(config: SafetyConfig, depth_m: np.ndarray, direction_rad: float) -> float:
     """Distance along direction_rad (body frame, left positive) to the nearest depth point in the
     robot-wide corridor, or +inf when nothing is there; -inf depth (too close) counts as 1 mm."""
@@ -142,21 +152,13 @@ def corridor_clearance_m(config: SafetyConfig, depth_m: np.ndarray, direction_ra
     focal_px = (width / 2.0) / math.tan(config.horizontal_fov_rad / 2.0)
     left_per_m = ((width - 1) / 2.0 - np.arange(width)) / focal_px  # y_left / z for each column
     forward = z + config.camera_forward_offset_m
-    left = z * left_per_m[None, :]
-    along = forward * math.cos(direction_rad) + left * math.sin(direction_rad)
-    across = np.abs(-forward * math.sin(direction_rad) + left * math.cos(direction_rad))
-    hit = np.isfinite(z) & (along > 0.0) & (across < config.robot_half_width_m)
-    return float(along[hit].min()) if hit.any() else math.inf
+    return _nearest_in_corridor(config, forward, z * left_per_m[None, :], direction_rad, np.isfinite(z))
 
 
 def points_clearance_m(config: SafetyConfig, points_xy_m: np.ndarray, direction_rad: float) -> float:
     """Distance along direction_rad to the nearest body-frame point (N, 2) in the robot-wide
     corridor, or +inf when none is there."""
-    x, y = points_xy_m[:, 0], points_xy_m[:, 1]
-    along = x * math.cos(direction_rad) + y * math.sin(direction_rad)
-    across = np.abs(-x * math.sin(direction_rad) + y * math.cos(direction_rad))
-    hit = (along > 0.0) & (across < config.robot_half_width_m)
-    return float(along[hit].min()) if hit.any() else math.inf
+    return _nearest_in_corridor(config, points_xy_m[:, 0], points_xy_m[:, 1], direction_rad)
 
 
 def _deflected(config: SafetyConfig, inputs: SafetyInputs, command: np.ndarray) -> np.ndarray | None:
