@@ -42,6 +42,8 @@ sru_planner:
     obstacle_memory_s: 3.0                 # obstacles out of view still stop the base for this long
     stall_ticks: 2                         # ticks commanded but not moving before the direction counts as blocked
     max_deflection_deg: 25.0               # a blocked move turns up to this far to a clear direction; 0 stops instead
+    recovery_window_s: 4.0                 # moved less than recovery_min_progress_m in this long: spin to a clear heading; 0 off
+    recovery_min_progress_m: 0.25
     robot_half_width_m: 0.2
     stop_distance_m: 0.4
     require_enable: true

@@ -14,6 +14,7 @@ import numpy as np
 
 from localnav_ros.msgs import MsgError, depth_to_metres, header, image_to_numpy, make, pose_msg_to_matrix, stamp_to_ns
 from localnav_ros.navigation.obstacle_memory import MemoryConfig
+from localnav_ros.navigation.recovery import RecoveryConfig
 from localnav_ros.navigation.safety import PLATFORM_LIMITS, SafetyConfig
 from localnav_ros.navigation.sru_controller import ControllerConfig, PlannerController
 from localnav_ros.navigation.sru_model import DEFAULT_WEIGHTS, SruPlanner
@@ -49,7 +50,10 @@ class SruPlannerNode(Node):
             enable_timeout_s=enable_timeout_s if enable_timeout_s > 0 else None,
             nominal_period_s=1.0 / rate_hz,
         )
-        config = ControllerConfig(goal_tolerance_m=self.declare_parameter("goal_tolerance_m", 0.75), safety=safety)
+        recovery = RecoveryConfig(window_s=self.declare_parameter("recovery_window_s", 4.0),
+                                  min_progress_m=self.declare_parameter("recovery_min_progress_m", 0.25))
+        config = ControllerConfig(goal_tolerance_m=self.declare_parameter("goal_tolerance_m", 0.75), safety=safety,
+                                  recovery=recovery)
         self.odom_frame = self.declare_parameter("odom_frame", "odom")
         self.base_frame = self.declare_parameter("base_frame", "base_link")
         self.controller = PlannerController(config, SruPlanner.load(Path(weights) if weights else DEFAULT_WEIGHTS))
@@ -102,7 +106,11 @@ class SruPlannerNode(Node):
 
     def on_tick(self) -> None:
         now_ns = self._now_ns()
+        recoveries = self.controller.recovery.count
         out = self.controller.tick(now_ns)
+        if self.controller.recovery.count > recoveries:
+            self.get_logger().info(f"no progress toward goal {out.goal_id}: turning to a clear heading "
+                                   f"(recovery {self.controller.recovery.count})")
         vx, vy, wz = out.command
         twist = make("geometry_msgs/msg/Twist",
                      linear=make("geometry_msgs/msg/Vector3", x=vx, y=vy, z=0.0),

@@ -15,13 +15,16 @@ from typing import Protocol
 import numpy as np
 
 from localnav_ros.navigation.obstacle_memory import ObstacleMemory, obstacle_points
+from localnav_ros.navigation.recovery import Recovery, RecoveryConfig
 from localnav_ros.navigation.safety import (
     SafetyConfig,
     SafetyInputs,
     SafetyReason,
     SafetyState,
     apply_safety,
+    corridor_clearance_m,
     input_reason,
+    points_clearance_m,
 )
 from localnav_ros.navigation.sru_errors import NavigationError
 from localnav_ros.navigation.sru_state import goal_in_body, planner_state
@@ -59,10 +62,11 @@ class CommandSource(Protocol):
 
 @dataclass(frozen=True)
 class ControllerConfig:
-    """Goal tolerance (published 0.75 m, planar) and the safety layer's configuration."""
+    """Goal tolerance (published 0.75 m, planar), the safety layer's and the recovery's configuration."""
 
     goal_tolerance_m: float = 0.75
     safety: SafetyConfig = field(default_factory=SafetyConfig)
+    recovery: RecoveryConfig = field(default_factory=RecoveryConfig)
 
 
 @dataclass(frozen=True)
@@ -91,6 +95,7 @@ class PlannerController:
         self._memory = ObstacleMemory(config.safety.memory)
         self._remembered_stamp_ns: int | None = None
         self._stalled_ticks = 0
+        self.recovery = Recovery(config.recovery)
 
     def set_goal(self, goal_odom_m: np.ndarray, goal_id: str, stamp_ns: int) -> None:
         """A goal in the odom frame: a new position resets the policy memory; the same position
@@ -102,6 +107,7 @@ class PlannerController:
         same = self._goal is not None and bool(np.allclose(self._goal[0], goal, atol=0.01))
         if not same:
             self.source.reset()
+            self.recovery.reset()
             self._reached = False
         self._goal = (goal, goal_id, stamp_ns)
 
@@ -146,14 +152,33 @@ class PlannerController:
         # Judge the inputs first, so the network only ever runs (and remembers) fresh inputs.
         gate = input_reason(self.config.safety, inputs)
         if gate is not SafetyReason.OK:
+            self.recovery.reset()
             return self._stop(now_ns, _STATE_OF_REASON[gate], distance_m, gate, goal_id)
         T_odom_body, lin_vel, ang_vel, _ = self._odom
-        state = planner_state(T_odom_body, lin_vel, ang_vel, np.asarray(self._safety.last_command), self._goal[0])
-        proposal = self.source.step(self._depth[0], state)
         inputs = replace(inputs, remembered_xy_m=self._remembered_obstacles(T_odom_body, lin_vel, now_ns))
+        proposal = self._recovery_command(inputs, T_odom_body, now_ns)
+        if proposal is None:
+            state = planner_state(T_odom_body, lin_vel, ang_vel, np.asarray(self._safety.last_command), self._goal[0])
+            proposal = self.source.step(self._depth[0], state)
         result = apply_safety(self.config.safety, inputs, proposal, self._safety)
         self._safety = result.state
         return PlannerOutput(result.command, _STATE_OF_REASON[result.reason], distance_m, result.reason, goal_id)
+
+    def _recovery_command(self, inputs: SafetyInputs, T_odom_body: np.ndarray,
+                          now_ns: int) -> tuple[float, float, float] | None:
+        """The recovery's command while it runs, else None; the policy's memory is reset when a
+        recovery ends, so it does not carry the stuck view into the new one."""
+        goal_body = goal_in_body(T_odom_body, self._goal[0])[:2]
+        yaw_rad = float(np.arctan2(T_odom_body[1, 0], T_odom_body[0, 0]))
+        self.recovery.update(T_odom_body[:2, 3], yaw_rad, goal_body, now_ns)
+        if not self.recovery.active:
+            return None
+        clear_m = min(corridor_clearance_m(self.config.safety, inputs.depth_m, 0.0),
+                      points_clearance_m(self.config.safety, inputs.remembered_xy_m, 0.0))
+        command = self.recovery.command(clear_m, goal_body, now_ns)
+        if command is None:
+            self.source.reset()
+        return command
 
     def _remembered_obstacles(self, T_odom_body: np.ndarray, lin_vel_body_mps: np.ndarray,
                               now_ns: int) -> np.ndarray:

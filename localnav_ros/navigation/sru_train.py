@@ -65,6 +65,9 @@ class TrainConfig:
     # The safety layer's deflection in the training rollouts; 0: blocked moves stop, so the states
     # visited (and labelled) follow from the policy's own commands.
     rollout_deflection_rad: float = 0.0
+    # The controller's recovery in the training rollouts; 0 turns it off, because while it runs
+    # the policy is not asked, so its stuck states would go unlabelled and uncorrected.
+    rollout_recovery_window_s: float = 0.0
     policy: SruPolicyConfig = field(default_factory=lambda: SruPolicyConfig(encoder_width=16))
     expert: ExpertConfig = field(default_factory=ExpertConfig)
 
@@ -170,7 +173,8 @@ def train(config: TrainConfig, rollout: RolloutConfig | None = None) -> TrainRes
     if rollout is None:
         rollout = RolloutConfig(max_steps=config.max_steps)
         safety = replace(rollout.controller.safety, max_deflection_rad=config.rollout_deflection_rad)
-        rollout = replace(rollout, controller=replace(rollout.controller, safety=safety))
+        recovery = replace(rollout.controller.recovery, window_s=config.rollout_recovery_window_s)
+        rollout = replace(rollout, controller=replace(rollout.controller, safety=safety, recovery=recovery))
     torch.manual_seed(config.seed)
     torch.set_num_threads(config.torch_threads)
     generator = torch.Generator().manual_seed(config.seed)
