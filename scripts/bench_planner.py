@@ -32,10 +32,11 @@ CONTROL_PERIOD_MS = 200.0
 
 
 def summarise(results: list[EpisodeResult]) -> dict[str, float]:
-    """Success rate, SPL and % of steps in collision of a set of episodes."""
+    """Success rate, SPL, % of steps in collision and recoveries per episode of a set of episodes."""
     steps = sum(r.steps for r in results)
     return {"sr": float(np.mean([r.success for r in results])), "spl": float(np.mean([r.spl for r in results])),
-            "collision_pct": 100.0 * sum(r.collisions for r in results) / max(steps, 1)}
+            "collision_pct": 100.0 * sum(r.collisions for r in results) / max(steps, 1),
+            "recoveries": float(np.mean([r.recoveries for r in results]))}
 
 
 def step_time_ms(planner: SruPlanner, repeats: int) -> tuple[float, float]:
@@ -100,15 +101,16 @@ def main() -> None:
     step_ms, step_cpu_ms = step_time_ms(planner, 50 if args.quick else 300)
     tick_ms = tick_time_ms(planner, 50 if args.quick else 300)
     print(f"{len(policy_results)} episodes in {len(homes)} unseen homes, {time.monotonic() - t0:.0f} s")
-    print(f"  planner: success {policy['sr']:.1%}, SPL {policy['spl']:.3f}, steps in collision {policy['collision_pct']:.2f}%")
-    print(f"  expert:  success {expert['sr']:.1%}, SPL {expert['spl']:.3f}, steps in collision {expert['collision_pct']:.2f}%")
+    for name, r in (("planner", policy), ("expert ", expert)):
+        print(f"  {name}: success {r['sr']:.1%}, SPL {r['spl']:.3f}, steps in collision {r['collision_pct']:.2f}%, "
+              f"recoveries per episode {r['recoveries']:.2f}")
     print(f"  planner/expert: success {policy['sr'] / max(expert['sr'], 1e-9):.2f}, SPL {policy['spl'] / max(expert['spl'], 1e-9):.2f}")
     print(f"  step (preprocess + network, {args.threads} thread): median {step_ms:.2f} ms = "
           f"{step_ms / CONTROL_PERIOD_MS:.1%} of the {CONTROL_PERIOD_MS:.0f} ms control period (CPU time {step_cpu_ms:.2f} ms)")
     print(f"  whole controller tick (step + safety layer with obstacle memory): median {tick_ms:.2f} ms = "
           f"{tick_ms / CONTROL_PERIOD_MS:.1%} of the period")
     print(f"BENCH planner episodes={len(policy_results)} sr={policy['sr']:.3f} spl={policy['spl']:.3f} "
-          f"collision_pct={policy['collision_pct']:.2f} expert_sr={expert['sr']:.3f} expert_spl={expert['spl']:.3f} "
+          f"collision_pct={policy['collision_pct']:.2f} recoveries={policy['recoveries']:.2f} expert_sr={expert['sr']:.3f} expert_spl={expert['spl']:.3f} "
           f"expert_collision_pct={expert['collision_pct']:.2f} step_ms={step_ms:.2f} step_cpu_ms={step_cpu_ms:.2f} "
           f"step_fraction_of_period={step_ms / CONTROL_PERIOD_MS:.4f} tick_ms={tick_ms:.2f}")
 

@@ -62,13 +62,15 @@ class RolloutConfig:
 
 @dataclass(frozen=True)
 class EpisodeResult:
-    """What happened in one episode: success, control steps, steps in collision, path length."""
+    """What happened in one episode: success, control steps, steps in collision, path length,
+    recoveries the controller started."""
 
     episode: PointGoalEpisode
     success: bool
     steps: int
     collisions: int
     path_length_m: float
+    recoveries: int
 
     @property
     def spl(self) -> float:
@@ -150,4 +152,4 @@ def run_episode(world: SimWorld, episode: PointGoalEpisode, source: CommandSourc
             success = True
             break
         agent.step(out.command, dt_ns / NS)
-    return EpisodeResult(episode, success, steps, agent.collisions, agent.path_length_m)
+    return EpisodeResult(episode, success, steps, agent.collisions, agent.path_length_m, controller.recovery.count)
