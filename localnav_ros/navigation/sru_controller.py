@@ -2,8 +2,9 @@
 
 The sru_planner node feeds it messages converted to numpy; the simulator's closed-loop runs
 feed it rendered depth and the agent's pose. Both therefore run the same preprocessing, state
-vector, policy, goal check and safety layer. The policy is stepped only when every input is
-fresh, so its recurrent memory never integrates a stale view; its state is reset on a new goal.
+vector, policy, goal check, recovery and safety layer. The policy is stepped only when every
+input is fresh, so its recurrent memory never integrates a stale view; its state is reset on a
+new goal and after a recovery.
 """
 
 from __future__ import annotations
