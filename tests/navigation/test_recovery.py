@@ -1,11 +1,11 @@
-"""The recovery behaviour: a base without progress spins to a clear heading, drives, hands back."""
+"""The recovery behaviour: a base without progress spins to a clear heading, drives, hands back
+(the controller taking over is in test_sru_controller)."""
 
 import math
 
 import numpy as np
 
 from localnav_ros.navigation.recovery import Recovery, RecoveryConfig
-from localnav_ros.navigation.sru_controller import ControllerConfig, PlannerController
 
 MS = 1_000_000
 TICK_NS = 200 * MS
@@ -79,43 +79,3 @@ def test_a_full_turn_without_a_clear_heading_hands_back_to_the_policy():
         yaw += command[2] * 0.2
     assert command is None and not recovery.active
     assert 2 * math.pi <= yaw < 2 * math.pi + 0.2
-
-
-class ForwardSource:
-    """Always asks to drive ahead; counts steps and resets."""
-
-    def __init__(self) -> None:
-        self.steps = 0
-        self.resets = 0
-
-    def step(self, depth_m: np.ndarray, state: np.ndarray) -> np.ndarray:
-        self.steps += 1
-        return np.array([0.5, 0.0, 0.0], np.float32)
-
-    def reset(self) -> None:
-        self.resets += 1
-
-
-def test_the_controller_takes_over_from_a_policy_pinned_against_a_wall_and_resets_it_after():
-    """A wall 0.3 m ahead: the safety layer stops the policy's push, so the base stays put; after
-    the window the controller spins without asking the policy, through the safety layer."""
-    source = ForwardSource()
-    controller = PlannerController(ControllerConfig(), source)
-    controller.set_goal(np.array([5.0, 0.0, 0.0]), "g", 0)
-    outputs, steps_before = [], None
-    for k in range(1, 60):
-        now = k * TICK_NS
-        controller.on_depth(np.full((40, 64), 0.3, np.float32), now)
-        controller.on_odom(np.eye(4), np.zeros(3), np.zeros(3), now)
-        controller.on_enable(True, now)
-        outputs.append(controller.tick(now))
-        if controller.recovery.active and steps_before is None:
-            steps_before = source.steps
-    assert controller.recovery.count == 1
-    assert all(o.command[:2] == (0.0, 0.0) for o in outputs)  # the wall never clears: no translation
-    spinning = [o for o in outputs[25:] if o.command[2] != 0.0]
-    assert spinning and all(0.0 < o.command[2] <= 0.8 for o in spinning)  # rate-limited up to spin_rps
-    assert source.steps == steps_before  # the policy is not asked while the recovery runs
-    resets = source.resets
-    controller.set_goal(np.array([0.0, 5.0, 0.0]), "h", 60 * TICK_NS)
-    assert not controller.recovery.active and source.resets == resets + 1

@@ -101,3 +101,28 @@ def test_a_base_that_stalls_while_pushing_stops_pushing_that_way():
         moving.on_odom(np.eye(4), np.array([0.4, 0.0, 0.0]), np.zeros(3), k * 200 * MS)
         moving.on_enable(True, k * 200 * MS)
         assert moving.tick(k * 200 * MS).reason is SafetyReason.OK
+
+
+def test_a_policy_pinned_against_a_wall_is_taken_over_by_the_recovery_and_reset_after():
+    """A wall 0.3 m ahead: the safety layer stops the policy's push, so the base stays put; after
+    the window the controller spins without asking the policy, through the safety layer."""
+    source = CountingSource()
+    controller = PlannerController(ControllerConfig(), source)
+    controller.set_goal(np.array([5.0, 0.0, 0.0]), "g", 0)
+    outputs, steps_before = [], None
+    for k in range(1, 60):
+        now = k * 200 * MS
+        controller.on_depth(np.full((40, 64), 0.3, np.float32), now)
+        controller.on_odom(np.eye(4), np.zeros(3), np.zeros(3), now)
+        controller.on_enable(True, now)
+        outputs.append(controller.tick(now))
+        if controller.recovery.active and steps_before is None:
+            steps_before = source.steps
+    assert controller.recovery.count == 1
+    assert all(o.command[:2] == (0.0, 0.0) for o in outputs)  # the wall never clears: no translation
+    spinning = [o for o in outputs[25:] if o.command[2] != 0.0]
+    assert spinning and all(0.0 < o.command[2] <= 0.8 for o in spinning)  # rate-limited up to spin_rps
+    assert source.steps == steps_before  # the policy is not asked while the recovery runs
+    resets = source.resets
+    controller.set_goal(np.array([0.0, 5.0, 0.0]), "h", 60 * 200 * MS)
+    assert not controller.recovery.active and source.resets == resets + 1
