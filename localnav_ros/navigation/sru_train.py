@@ -40,8 +40,9 @@ _PROPRIO_MASK[9:12] = 1.0
 class TrainConfig:
     """Everything a training run depends on; stored inside the checkpoint."""
 
-    # Seed 0 is the better of seeds 0-1 on 60 validation episodes (0.73, 0.60 success, with the
-    # node's safety layer): the recipe's result depends on the seed by more than most recipe changes.
+    # Seed 0 is the best of seeds 0-3 on 60 validation episodes (success 0.77, 0.67, 0.58, 0.55
+    # with the node's safety layer and recovery; 0.66, 0.68, 0.61, 0.67 on the 100 benchmark
+    # episodes): the recipe's result depends on the seed by more than most recipe changes.
     seed: int = 0
     train_home_seeds: tuple[int, ...] = tuple(range(1000, 1020))
     episodes_per_home: int = 5
