@@ -20,6 +20,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from localnav_ros.geometry import wrap_angle
+
 
 @dataclass(frozen=True)
 class RecoveryConfig:
@@ -75,7 +77,7 @@ class Recovery:
         if config.window_s <= 0.0:
             return
         if self._phase is Phase.SPINNING:
-            self._turned_rad += abs(_wrap(yaw_rad - self._last_yaw))
+            self._turned_rad += abs(wrap_angle(yaw_rad - self._last_yaw))
             self._last_yaw = yaw_rad
             return
         if self._phase is Phase.DRIVING:
@@ -114,7 +116,3 @@ class Recovery:
         self._phase, self._phase_start_ns = Phase.SPINNING, now_ns
         self._turned_rad, self._last_yaw = 0.0, yaw_rad
         self._direction = 1.0 if goal_body_xy_m[1] >= 0.0 else -1.0
-
-
-def _wrap(angle_rad: float) -> float:
-    return (angle_rad + math.pi) % (2.0 * math.pi) - math.pi

@@ -15,6 +15,7 @@ from typing import Protocol
 
 import numpy as np
 
+from localnav_ros.geometry import yaw_of
 from localnav_ros.navigation.obstacle_memory import ObstacleMemory, obstacle_points
 from localnav_ros.navigation.recovery import Recovery, RecoveryConfig
 from localnav_ros.navigation.safety import (
@@ -170,8 +171,7 @@ class PlannerController:
         """The recovery's command while it runs, else None; the policy's memory is reset when a
         recovery ends, so it does not carry the stuck view into the new one."""
         goal_body = goal_in_body(T_odom_body, self._goal[0])[:2]
-        yaw_rad = float(np.arctan2(T_odom_body[1, 0], T_odom_body[0, 0]))
-        self.recovery.update(T_odom_body[:2, 3], yaw_rad, goal_body, now_ns)
+        self.recovery.update(T_odom_body[:2, 3], yaw_of(T_odom_body[:3, :3]), goal_body, now_ns)
         if not self.recovery.active:
             return None
         clear_m = min(corridor_clearance_m(self.config.safety, inputs.depth_m, 0.0),
