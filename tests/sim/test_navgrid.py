@@ -3,7 +3,10 @@
 import numpy as np
 import pytest
 
+from scipy.sparse.csgraph import dijkstra
+
 from localnav_ros.sim import NavGrid, SimError, path_length_m
+from localnav_ros.sim.navgrid import step_graph
 
 
 def _grid(blocked: np.ndarray, radius_m: float = 0.0) -> NavGrid:
@@ -55,6 +58,20 @@ def test_diagonal_steps_do_not_squeeze_between_touching_corners():
     g = _grid(blocked)
     with pytest.raises(SimError, match="reachable"):
         g.geodesic_m((0.5, 0.5), (1.8, 0.5))
+
+
+def test_dijkstra_over_the_step_graph_gives_the_distance_field():
+    """Both take the same steps: a wall with a gap, and corners that touch (no squeezing)."""
+    blocked = np.zeros((40, 50), bool)
+    blocked[:30, 20] = True
+    blocked[10:, 35] = True
+    blocked[5, 36], blocked[4, 37] = True, True
+    g = _grid(blocked, radius_m=0.1)
+    field = g.distance_field([(4.55, 0.55)])
+    r, c = g.cell((4.55, 0.55))
+    other = dijkstra(step_graph(g.free, g.resolution_m), indices=r * g.shape[1] + c).reshape(g.shape)
+    assert np.array_equal(np.isfinite(field), np.isfinite(other)) and not np.isfinite(field).all()
+    np.testing.assert_allclose(other[np.isfinite(other)], field[np.isfinite(field)], atol=1e-9)
 
 
 def test_nearest_free_moves_a_point_out_of_an_obstacle():
