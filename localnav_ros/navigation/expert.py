@@ -78,6 +78,20 @@ def descend(grid: GridLike, dist_m: np.ndarray, start: tuple[int, int], length_m
     return r, c
 
 
+def pursuit_target(grid: GridLike, dist_m: np.ndarray, cell: tuple[int, int], xy_m: tuple[float, float],
+                   goal_xy_m: tuple[float, float], lookahead_m: float) -> tuple[float, float]:
+    """The point to steer at from xy_m in cell: the farthest of lookahead, half of it and one cell
+    down the field that xy_m sees in a straight free line (the goal itself where the walk reaches
+    it); else the cell's own centre (always in line), so a robot off the cell centres never
+    drives into an inflated corner."""
+    for length_m in (lookahead_m, lookahead_m / 2.0, grid.resolution_m):
+        end = descend(grid, dist_m, cell, length_m)
+        candidate = goal_xy_m if dist_m[end] == 0.0 else grid.centre(end)
+        if grid.line_of_sight(xy_m, candidate):
+            return candidate
+    return grid.centre(cell)
+
+
 def pursuit_command(config: ExpertConfig, target_xy: np.ndarray, position_xy: np.ndarray,
                     yaw_rad: float) -> tuple[float, float, float]:
     """Command (vx m/s, vy m/s, wz rad/s) steering toward a target point in the map frame."""
@@ -131,14 +145,5 @@ class Expert:
 
     def _toward(self, grid: GridLike, dist: np.ndarray, cell: tuple[int, int], xy: tuple[float, float],
                 yaw_rad: float) -> tuple[float, float, float]:
-        """Pursuit of the farthest of lookahead, half of it and one cell down the field that the
-        robot sees in a straight free line; else of its own cell's centre (always in line), so
-        a robot off the cell centres never drives into an inflated corner."""
-        target = grid.centre(cell)
-        for length_m in (self.config.lookahead_m, self.config.lookahead_m / 2.0, grid.resolution_m):
-            end = descend(grid, dist, cell, length_m)
-            candidate = self.goal_xy if dist[end] == 0.0 else grid.centre(end)
-            if grid.line_of_sight(xy, candidate):
-                target = candidate
-                break
+        target = pursuit_target(grid, dist, cell, xy, self.goal_xy, self.config.lookahead_m)
         return pursuit_command(self.config, np.asarray(target), np.asarray(xy), yaw_rad)
