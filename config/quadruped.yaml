@@ -44,6 +44,8 @@ sru_planner:
     max_deflection_deg: 25.0               # a blocked move turns up to this far to a clear direction; 0 stops instead
     recovery_window_s: 4.0                 # moved less than recovery_min_progress_m in this long: spin to a clear heading; 0 off
     recovery_min_progress_m: 0.25
+    route_lookahead_m: 1.5                 # the policy heads for a point this far down a path around the obstacles seen; 0 off
+    route_range_m: 4.0                     # depth points farther than this stay off the route's map
     robot_half_width_m: 0.2
     stop_distance_m: 0.4
     require_enable: true

@@ -15,6 +15,7 @@ import numpy as np
 from localnav_ros.msgs import MsgError, depth_to_metres, header, image_to_numpy, make, pose_msg_to_matrix, stamp_to_ns
 from localnav_ros.navigation.obstacle_memory import MemoryConfig
 from localnav_ros.navigation.recovery import RecoveryConfig
+from localnav_ros.navigation.route import RouteConfig
 from localnav_ros.navigation.safety import PLATFORM_LIMITS, SafetyConfig
 from localnav_ros.navigation.sru_controller import ControllerConfig, PlannerController
 from localnav_ros.navigation.sru_model import DEFAULT_WEIGHTS, SruPlanner
@@ -52,8 +53,10 @@ class SruPlannerNode(Node):
         )
         recovery = RecoveryConfig(window_s=self.declare_parameter("recovery_window_s", 4.0),
                                   min_progress_m=self.declare_parameter("recovery_min_progress_m", 0.25))
+        route = RouteConfig(lookahead_m=self.declare_parameter("route_lookahead_m", 1.5),
+                            range_m=self.declare_parameter("route_range_m", 4.0))
         config = ControllerConfig(goal_tolerance_m=self.declare_parameter("goal_tolerance_m", 0.75), safety=safety,
-                                  recovery=recovery)
+                                  recovery=recovery, route=route)
         self.odom_frame = self.declare_parameter("odom_frame", "odom")
         self.base_frame = self.declare_parameter("base_frame", "base_link")
         self.controller = PlannerController(config, SruPlanner.load(Path(weights) if weights else DEFAULT_WEIGHTS))

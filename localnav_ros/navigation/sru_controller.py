@@ -18,6 +18,7 @@ import numpy as np
 from localnav_ros.geometry import yaw_of
 from localnav_ros.navigation.obstacle_memory import ObstacleMemory, obstacle_points
 from localnav_ros.navigation.recovery import Recovery, RecoveryConfig
+from localnav_ros.navigation.route import Route, RouteConfig
 from localnav_ros.navigation.safety import (
     SafetyConfig,
     SafetyInputs,
@@ -64,11 +65,13 @@ class CommandSource(Protocol):
 
 @dataclass(frozen=True)
 class ControllerConfig:
-    """Goal tolerance (published 0.75 m, planar), the safety layer's and the recovery's configuration."""
+    """Goal tolerance (published 0.75 m, planar), the safety layer's, the recovery's and the
+    route's configuration."""
 
     goal_tolerance_m: float = 0.75
     safety: SafetyConfig = field(default_factory=SafetyConfig)
     recovery: RecoveryConfig = field(default_factory=RecoveryConfig)
+    route: RouteConfig = field(default_factory=RouteConfig)
 
 
 @dataclass(frozen=True)
@@ -98,6 +101,8 @@ class PlannerController:
         self._remembered_stamp_ns: int | None = None
         self._stalled_ticks = 0
         self.recovery = Recovery(config.recovery)
+        self.route = Route(config.route, config.safety.robot_half_width_m)
+        self._route_started = False
 
     def set_goal(self, goal_odom_m: np.ndarray, goal_id: str, stamp_ns: int) -> None:
         """A goal in the odom frame: a new position resets the policy memory; the same position
@@ -110,6 +115,7 @@ class PlannerController:
         if not same:
             self.source.reset()
             self.recovery.reset()
+            self._route_started = False
             self._reached = False
         self._goal = (goal, goal_id, stamp_ns)
 
@@ -157,20 +163,33 @@ class PlannerController:
             self.recovery.reset()
             return self._stop(now_ns, _STATE_OF_REASON[gate], distance_m, gate, goal_id)
         T_odom_body, lin_vel, ang_vel, _ = self._odom
+        if self.route.enabled and not self._route_started:
+            self.route.reset(T_odom_body[:2, 3], self._goal[0][:2])
+            self._route_started = True
+        self._map_new_frame(T_odom_body)
         inputs = replace(inputs, remembered_xy_m=self._remembered_obstacles(T_odom_body, lin_vel, now_ns))
-        proposal = self._recovery_command(inputs, T_odom_body, now_ns)
+        heading_odom = self._heading(T_odom_body, now_ns)
+        proposal = self._recovery_command(inputs, T_odom_body, heading_odom, now_ns)
         if proposal is None:
-            state = planner_state(T_odom_body, lin_vel, ang_vel, np.asarray(self._safety.last_command), self._goal[0])
+            state = planner_state(T_odom_body, lin_vel, ang_vel, np.asarray(self._safety.last_command), heading_odom)
             proposal = self.source.step(self._depth[0], state)
         result = apply_safety(self.config.safety, inputs, proposal, self._safety)
         self._safety = result.state
         return PlannerOutput(result.command, _STATE_OF_REASON[result.reason], distance_m, result.reason, goal_id)
 
-    def _recovery_command(self, inputs: SafetyInputs, T_odom_body: np.ndarray,
+    def _heading(self, T_odom_body: np.ndarray, now_ns: int) -> np.ndarray:
+        """Where the policy heads (odom frame): the route's waypoint, or the goal without a route."""
+        goal = self._goal[0]
+        if not self.route.enabled:
+            return goal
+        return np.array([*self.route.waypoint(T_odom_body[:2, 3], now_ns), goal[2]])
+
+    def _recovery_command(self, inputs: SafetyInputs, T_odom_body: np.ndarray, heading_odom: np.ndarray,
                           now_ns: int) -> tuple[float, float, float] | None:
         """The recovery's command while it runs, else None; the policy's memory is reset when a
-        recovery ends, so it does not carry the stuck view into the new one."""
-        goal_body = goal_in_body(T_odom_body, self._goal[0])[:2]
+        recovery ends, so it does not carry the stuck view into the new one. The spin turns
+        toward the policy's heading."""
+        goal_body = goal_in_body(T_odom_body, heading_odom)[:2]
         self.recovery.update(T_odom_body[:2, 3], yaw_of(T_odom_body[:3, :3]), goal_body, now_ns)
         if not self.recovery.active:
             return None
@@ -181,18 +200,27 @@ class PlannerController:
             self.source.reset()
         return command
 
+    def _map_new_frame(self, T_odom_body: np.ndarray) -> None:
+        """Obstacle points of a depth frame not mapped before into the memory and the route."""
+        safety = self.config.safety
+        depth_m, stamp_ns = self._depth
+        if stamp_ns == self._remembered_stamp_ns or (safety.memory.duration_s <= 0.0 and not self.route.enabled):
+            return
+        points = obstacle_points(safety.mount, safety.memory, depth_m)
+        if safety.memory.duration_s > 0.0:
+            self._memory.add(points, T_odom_body, stamp_ns)
+        if self.route.enabled:
+            self.route.add(points, T_odom_body)
+        self._remembered_stamp_ns = stamp_ns
+
     def _remembered_obstacles(self, T_odom_body: np.ndarray, lin_vel_body_mps: np.ndarray,
                               now_ns: int) -> np.ndarray:
-        """Obstacle points of recent depth frames (this one added once) and of stalls, in the
-        current body frame."""
+        """Obstacle points of recent depth frames and of stalls, in the current body frame; a stall
+        goes on the route's map too."""
         safety = self.config.safety
         memory = safety.memory
         if memory.duration_s <= 0.0:
             return np.zeros((0, 2))
-        depth_m, stamp_ns = self._depth
-        if stamp_ns != self._remembered_stamp_ns:
-            self._memory.add(obstacle_points(safety.mount, memory, depth_m), T_odom_body, stamp_ns)
-            self._remembered_stamp_ns = stamp_ns
         pushed = np.asarray(self._safety.last_command[:2])
         pushing = np.linalg.norm(pushed) >= memory.stall_command_mps
         stalled = pushing and np.linalg.norm(lin_vel_body_mps[:2]) < memory.stall_speed_mps
@@ -200,6 +228,8 @@ class PlannerController:
         if 0 < memory.stall_ticks <= self._stalled_ticks:
             bump = pushed / np.linalg.norm(pushed) * 0.9 * safety.stop_distance_m
             self._memory.add(bump[None, :], T_odom_body, now_ns)
+            if self.route.enabled:
+                self.route.add(bump[None, :], T_odom_body)
         return self._memory.points(T_odom_body, now_ns)
 
     def _stop(self, now_ns: int, state: PlannerState, distance_m: float, reason: SafetyReason,

@@ -69,6 +69,9 @@ class TrainConfig:
     # The controller's recovery in the training rollouts; 0 turns it off, because while it runs
     # the policy is not asked, so its stuck states would go unlabelled and uncorrected.
     rollout_recovery_window_s: float = 0.0
+    # The controller's route in the training rollouts; 0 turns it off, so the policy learns (and
+    # the shipped weights were trained) with the goal itself in its state.
+    rollout_route_lookahead_m: float = 0.0
     policy: SruPolicyConfig = field(default_factory=lambda: SruPolicyConfig(encoder_width=16))
     expert: ExpertConfig = field(default_factory=ExpertConfig)
 
@@ -175,7 +178,9 @@ def train(config: TrainConfig, rollout: RolloutConfig | None = None) -> TrainRes
         rollout = RolloutConfig(max_steps=config.max_steps)
         safety = replace(rollout.controller.safety, max_deflection_rad=config.rollout_deflection_rad)
         recovery = replace(rollout.controller.recovery, window_s=config.rollout_recovery_window_s)
-        rollout = replace(rollout, controller=replace(rollout.controller, safety=safety, recovery=recovery))
+        route = replace(rollout.controller.route, lookahead_m=config.rollout_route_lookahead_m)
+        rollout = replace(rollout, controller=replace(rollout.controller, safety=safety, recovery=recovery,
+                                                      route=route))
     torch.manual_seed(config.seed)
     torch.set_num_threads(config.torch_threads)
     generator = torch.Generator().manual_seed(config.seed)

@@ -3,6 +3,7 @@
 import numpy as np
 import pytest
 
+from localnav_ros.navigation.route import RouteConfig
 from localnav_ros.navigation.safety import SafetyReason
 from localnav_ros.navigation.sru_controller import ControllerConfig, PlannerController, PlannerState
 from localnav_ros.navigation.sru_errors import NavigationError
@@ -46,7 +47,7 @@ def test_the_same_goal_resent_keeps_memory_and_a_new_goal_resets_it():
 
 def test_a_tick_steps_the_source_with_the_goal_in_the_state_and_reports_moving():
     source = CountingSource()
-    controller = PlannerController(ControllerConfig(), source)
+    controller = PlannerController(ControllerConfig(route=RouteConfig(lookahead_m=0.0)), source)
     controller.set_goal(np.array([0.0, 3.0, 0.5]), "g", 0)
     _fed(controller, 100 * MS)
     out = controller.tick(100 * MS)
@@ -54,6 +55,25 @@ def test_a_tick_steps_the_source_with_the_goal_in_the_state_and_reports_moving()
     assert out.distance_to_goal_m == pytest.approx(3.0)
     np.testing.assert_allclose(source.last_state[12:16], [0.0, 1.0, 0.0, np.log(4.0)], atol=1e-6)
     assert out.command[0] == pytest.approx(0.4)  # 2 m/s^2 over the nominal 0.2 s period
+
+
+def test_with_the_route_the_policy_heads_for_its_waypoint_around_a_seen_wall():
+    """Open space: a waypoint the lookahead (1.5 m) toward the goal. A wall 2 m ahead across the
+    view, the goal 6 m behind it: the waypoint turns to one side of the wall."""
+    source = CountingSource()
+    controller = PlannerController(ControllerConfig(), source)
+    controller.set_goal(np.array([0.0, 3.0, 0.0]), "g", 0)
+    _fed(controller, 100 * MS)  # depth 5 m: beyond the route's range
+    controller.tick(100 * MS)
+    assert source.last_state[13] == pytest.approx(1.0, abs=0.01)
+    assert np.exp(source.last_state[15]) - 1.0 == pytest.approx(1.5, abs=0.15)
+    walled = PlannerController(ControllerConfig(), source)
+    walled.set_goal(np.array([6.0, 0.0, 0.0]), "g", 0)
+    walled.on_depth(np.full((40, 64), 2.0, np.float32), 100 * MS)
+    walled.on_odom(np.eye(4), np.zeros(3), np.zeros(3), 100 * MS)
+    walled.on_enable(True, 100 * MS)
+    walled.tick(100 * MS)
+    assert abs(source.last_state[13]) > 0.5  # goal direction's left component: turned aside
 
 
 def test_stale_inputs_stop_without_running_the_network():

@@ -1,0 +1,74 @@
+"""The route: seen obstacles on a grid, a shortest path around them, a waypoint a lookahead down it."""
+
+import numpy as np
+import pytest
+
+from localnav_ros.navigation.route import Route, RouteConfig
+
+S = 1_000_000_000
+
+
+def _wall(x_m: float, y_from_m: float, y_to_m: float) -> np.ndarray:
+    """Points (N, 2) every 5 cm along x = x_m."""
+    y = np.arange(y_from_m, y_to_m, 0.05)
+    return np.stack([np.full_like(y, x_m), y], axis=1)
+
+
+def _route(goal_xy: tuple[float, float], points: np.ndarray | None = None) -> Route:
+    route = Route(RouteConfig(), inflation_m=0.25)
+    route.reset(np.zeros(2), np.array(goal_xy))
+    if points is not None:
+        route.add(points, np.eye(4))
+    return route
+
+
+def _crosses_wall(a: np.ndarray, b: np.ndarray, x_m: float, y_from_m: float, y_to_m: float) -> bool:
+    if (a[0] - x_m) * (b[0] - x_m) > 0.0:
+        return False
+    y = a[1] + (b[1] - a[1]) * (x_m - a[0]) / (b[0] - a[0])
+    return y_from_m <= y <= y_to_m
+
+
+def test_with_nothing_seen_the_waypoint_lies_a_lookahead_toward_the_goal():
+    base = np.array([0.05, 0.05])
+    waypoint = _route((6.0, 0.05)).waypoint(base, 0)
+    assert np.linalg.norm(waypoint - base) == pytest.approx(1.5, abs=0.15)
+    assert waypoint[1] == pytest.approx(0.05, abs=0.1)
+
+
+def test_a_seen_wall_between_base_and_goal_sends_the_waypoint_around_its_near_end():
+    """The wall runs from y = -3 to y = 0.5 at x = 2: the short way round is its upper end."""
+    base = np.array([0.05, 0.05])
+    waypoint = _route((5.0, 0.05), _wall(2.0, -3.0, 0.5)).waypoint(base, 0)
+    assert waypoint[1] > 0.3
+    assert not _crosses_wall(base, waypoint, 2.0, -3.3, 0.8)  # in line of sight, inflation included
+
+
+def test_points_beyond_range_are_not_mapped():
+    base = np.array([0.05, 0.05])
+    beyond = _route((6.0, 0.05), _wall(4.5, -3.0, 3.0)).waypoint(base, 0)  # farther than range_m 4
+    np.testing.assert_allclose(beyond, _route((6.0, 0.05)).waypoint(base, 0))
+
+
+def test_obstacles_seen_after_a_plan_count_from_the_next_replan():
+    base = np.array([0.05, 0.05])
+    route = _route((5.0, 0.05))
+    straight = route.waypoint(base, 0)
+    route.add(_wall(1.0, -3.0, 0.5), np.eye(4))
+    np.testing.assert_allclose(route.waypoint(base, S // 2), straight)
+    assert route.waypoint(base, S)[1] > 0.3  # replan_s 1 s: now around the wall
+
+
+def test_the_goal_itself_without_a_path_or_off_the_grid():
+    ring = np.stack([np.cos(a) * np.array([1.0, 0.0]) + np.sin(a) * np.array([0.0, 1.0])
+                     for a in np.linspace(0.0, 2.0 * np.pi, 200)])
+    enclosed = _route((5.0, 0.0), ring)
+    np.testing.assert_allclose(enclosed.waypoint(np.zeros(2), 0), [5.0, 0.0])
+    np.testing.assert_allclose(_route((5.0, 0.0)).waypoint(np.array([30.0, 30.0]), 0), [5.0, 0.0])
+
+
+def test_a_new_goal_forgets_the_map():
+    base = np.array([0.05, 0.05])
+    route = _route((5.0, 0.05), _wall(2.0, -3.0, 0.5))
+    route.reset(np.zeros(2), np.array([5.0, 0.05]))
+    assert route.waypoint(base, 0)[1] == pytest.approx(0.05, abs=0.1)
