@@ -7,7 +7,8 @@ Episodes have 2-10 m geodesic distance in homes whose seeds the training never s
 privileged expert runs the same episodes as the reference. Both go through the same controller
 (goal tolerance 0.75 m, quadruped safety layer). Step time is preprocessing (a 640x360 ZED
 depth image down to 40x64) plus one network step, measured against the 200 ms control period;
-the whole controller tick (that plus the safety layer and its obstacle memory) is timed too.
+the whole controller tick (that plus the safety layer, its obstacle memory and the route) is
+timed too, median and largest (a tick that replans the route).
 Last line: `BENCH planner key=value ...`.
 """
 
@@ -58,9 +59,10 @@ def step_time_ms(planner: SruPlanner, repeats: int) -> tuple[float, float]:
     return statistics.median(wall), statistics.median(cpu)
 
 
-def tick_time_ms(planner: SruPlanner, repeats: int) -> float:
-    """Median wall time (ms) of a whole controller tick on a 640x360 depth image: the network
-    step plus the safety layer with its obstacle memory, while the base drives forward."""
+def tick_time_ms(planner: SruPlanner, repeats: int) -> tuple[float, float]:
+    """Median and largest wall time (ms) of a whole controller tick on a 640x360 depth image: the
+    network step plus the safety layer with its obstacle memory and the route, while the base
+    drives forward toward a goal 50 m away (a route grid of 58 x 8 m, replanned every 5th tick)."""
     rng = np.random.default_rng(1)
     controller = PlannerController(ControllerConfig(), planner)
     controller.set_goal(np.array([50.0, 0.0, 0.0]), "bench", 0)
@@ -76,7 +78,7 @@ def tick_time_ms(planner: SruPlanner, repeats: int) -> float:
         controller.tick(now_ns)
         wall.append((time.perf_counter() - t) * 1e3)
     planner.reset()
-    return statistics.median(wall)
+    return statistics.median(wall), max(wall)
 
 
 def main() -> None:
@@ -99,7 +101,7 @@ def main() -> None:
             expert_results.append(run_episode(world, episode, expert, rollout, pose_listener=expert.observe_pose))
     policy, expert = summarise(policy_results), summarise(expert_results)
     step_ms, step_cpu_ms = step_time_ms(planner, 50 if args.quick else 300)
-    tick_ms = tick_time_ms(planner, 50 if args.quick else 300)
+    tick_ms, tick_max_ms = tick_time_ms(planner, 50 if args.quick else 300)
     print(f"{len(policy_results)} episodes in {len(homes)} unseen homes, {time.monotonic() - t0:.0f} s")
     for name, r in (("planner", policy), ("expert ", expert)):
         print(f"  {name}: success {r['sr']:.1%}, SPL {r['spl']:.3f}, steps in collision {r['collision_pct']:.2f}%, "
@@ -107,12 +109,12 @@ def main() -> None:
     print(f"  planner/expert: success {policy['sr'] / max(expert['sr'], 1e-9):.2f}, SPL {policy['spl'] / max(expert['spl'], 1e-9):.2f}")
     print(f"  step (preprocess + network, {args.threads} thread): median {step_ms:.2f} ms = "
           f"{step_ms / CONTROL_PERIOD_MS:.1%} of the {CONTROL_PERIOD_MS:.0f} ms control period (CPU time {step_cpu_ms:.2f} ms)")
-    print(f"  whole controller tick (step + safety layer with obstacle memory): median {tick_ms:.2f} ms = "
-          f"{tick_ms / CONTROL_PERIOD_MS:.1%} of the period")
+    print(f"  whole controller tick (step + safety layer with obstacle memory + route): median {tick_ms:.2f} ms = "
+          f"{tick_ms / CONTROL_PERIOD_MS:.1%} of the period, largest {tick_max_ms:.2f} ms (a route replan)")
     print(f"BENCH planner episodes={len(policy_results)} sr={policy['sr']:.3f} spl={policy['spl']:.3f} "
           f"collision_pct={policy['collision_pct']:.2f} recoveries={policy['recoveries']:.2f} expert_sr={expert['sr']:.3f} expert_spl={expert['spl']:.3f} "
           f"expert_collision_pct={expert['collision_pct']:.2f} step_ms={step_ms:.2f} step_cpu_ms={step_cpu_ms:.2f} "
-          f"step_fraction_of_period={step_ms / CONTROL_PERIOD_MS:.4f} tick_ms={tick_ms:.2f}")
+          f"step_fraction_of_period={step_ms / CONTROL_PERIOD_MS:.4f} tick_ms={tick_ms:.2f} tick_max_ms={tick_max_ms:.2f}")
 
 
 if __name__ == "__main__":
