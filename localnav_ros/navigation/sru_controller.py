@@ -1,8 +1,8 @@
 """The planner's per-tick logic, ROS-free: latest inputs in, a safe command and a status out.
 
 The sru_planner node feeds it messages converted to numpy; the simulator's closed-loop runs
-feed it rendered depth and the agent's pose. Both therefore run the same preprocessing, state
-vector, policy, goal check, recovery and safety layer. The policy is stepped only when every
+feed it rendered depth and the agent's pose. Both therefore run the same preprocessing, route,
+state vector, policy, goal check, recovery and safety layer. The policy is stepped only when every
 input is fresh, so its recurrent memory never integrates a stale view; its state is reset on a
 new goal and after a recovery.
 """
