@@ -71,6 +71,13 @@ def test_fresh_inputs_and_a_goal_give_a_base_link_command_and_moving_status(weig
     assert rt.stats().callbacks and all(s.errors == 0 for s in rt.stats().callbacks.values())
 
 
+def test_the_route_parameters_reach_the_controller(weights):
+    _, on, _, _ = _graph(weights)
+    _, off, _, _ = _graph(weights, route_lookahead_m=0.0, route_range_m=3.0)
+    assert on.controller.route.enabled and on.controller.route.config.range_m == 4.0
+    assert not off.controller.route.enabled and off.controller.route.config.range_m == 3.0
+
+
 def test_stale_odometry_stops_the_robot_and_reports_stale(weights):
     rt, node, cmds, statuses = _graph(weights)
     rt.publish("/localnav/point_goal", _goal(0, 5.0), 0)
