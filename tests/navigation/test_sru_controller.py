@@ -27,10 +27,10 @@ class CountingSource:
         self.resets += 1
 
 
-def _fed(controller: PlannerController, now_ns: int, x_m: float = 0.0) -> None:
+def _fed(controller: PlannerController, now_ns: int, x_m: float = 0.0, depth_m: float = 5.0) -> None:
     T = np.eye(4)
     T[0, 3] = x_m
-    controller.on_depth(np.full((40, 64), 5.0, np.float32), now_ns)
+    controller.on_depth(np.full((40, 64), depth_m, np.float32), now_ns)
     controller.on_odom(T, np.zeros(3), np.zeros(3), now_ns)
     controller.on_enable(True, now_ns)
 
@@ -69,9 +69,7 @@ def test_with_the_route_the_policy_heads_for_its_waypoint_around_a_seen_wall():
     assert np.exp(source.last_state[15]) - 1.0 == pytest.approx(1.5, abs=0.15)
     walled = PlannerController(ControllerConfig(), source)
     walled.set_goal(np.array([6.0, 0.0, 0.0]), "g", 0)
-    walled.on_depth(np.full((40, 64), 2.0, np.float32), 100 * MS)
-    walled.on_odom(np.eye(4), np.zeros(3), np.zeros(3), 100 * MS)
-    walled.on_enable(True, 100 * MS)
+    _fed(walled, 100 * MS, depth_m=2.0)
     walled.tick(100 * MS)
     assert abs(source.last_state[13]) > 0.5  # goal direction's left component: turned aside
 
@@ -132,9 +130,7 @@ def test_a_policy_pinned_against_a_wall_is_taken_over_by_the_recovery_and_reset_
     outputs, steps_before = [], None
     for k in range(1, 60):
         now = k * 200 * MS
-        controller.on_depth(np.full((40, 64), 0.3, np.float32), now)
-        controller.on_odom(np.eye(4), np.zeros(3), np.zeros(3), now)
-        controller.on_enable(True, now)
+        _fed(controller, now, depth_m=0.3)
         outputs.append(controller.tick(now))
         if controller.recovery.active and steps_before is None:
             steps_before = source.steps
