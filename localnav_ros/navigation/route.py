@@ -12,7 +12,10 @@ The waypoint keeps its own distance rather than the path's remaining length: the
 trained on goals, slows and steers more carefully toward a near one, and in the simulator that
 found more goals (90% against 83% of 120 validation episodes, on a route over the true map).
 The grid covers the start and the goal with a margin and is rebuilt for a new goal; odometry
-drifts little over one goal.
+drifts little over one goal. Its side is bounded (a 1 km goal would need 10^8 cells): a goal
+beyond the grid is approached through the grid's free cell nearest it, and the grid is rebuilt
+around the base when the base comes within the margin of that cell or leaves the grid (after a
+jump of the odom frame, say).
 """
 
 from __future__ import annotations
@@ -23,6 +26,7 @@ import numpy as np
 from scipy.sparse.csgraph import dijkstra
 
 from localnav_ros.navigation.expert import pursuit_target
+from localnav_ros.navigation.sru_errors import NavigationError
 from localnav_ros.sim.errors import SimError
 from localnav_ros.sim.navgrid import NavGrid, step_graph
 
@@ -39,6 +43,11 @@ class RouteConfig:
     margin_m: float = 4.0
     range_m: float = 4.0
     replan_s: float = 1.0
+    max_side_m: float = 24.0  # 240 x 240 cells at most: a replan within about 40 ms
+
+    def __post_init__(self) -> None:
+        if self.max_side_m <= 2.0 * self.margin_m:
+            raise NavigationError(f"route max_side_m {self.max_side_m} must exceed twice margin_m {self.margin_m}")
 
 
 class Route:
@@ -52,7 +61,7 @@ class Route:
         self._goal_xy = np.zeros(2)
         self._origin_xy = np.zeros(2)
         self._hits = np.zeros((0, 0), dtype=bool)
-        self._plan: tuple[NavGrid, np.ndarray] | None = None
+        self._plan: tuple[NavGrid, np.ndarray, tuple[float, float]] | None = None
         self._planned_ns: int | None = None
 
     @property
@@ -61,50 +70,64 @@ class Route:
         return self.config.lookahead_m > 0.0
 
     def reset(self, start_xy_m: np.ndarray, goal_xy_m: np.ndarray) -> None:
-        """Forget the map and cover start and goal (odom frame) with a new, empty grid."""
+        """Forget the map and cover start and goal (odom frame) with a new, empty grid; along an
+        axis where that is longer than max_side_m, the grid starts a margin behind the start."""
         config = self.config
         start, goal = np.asarray(start_xy_m, float)[:2], np.asarray(goal_xy_m, float)[:2]
         self._goal_xy = goal.copy()
-        self._origin_xy = np.minimum(start, goal) - config.margin_m
-        shape = np.ceil((np.maximum(start, goal) + config.margin_m - self._origin_xy) / config.resolution_m)
+        low, high = np.minimum(start, goal) - config.margin_m, np.maximum(start, goal) + config.margin_m
+        cut = high - low > config.max_side_m
+        high = np.where(cut & (goal >= start), low + config.max_side_m, high)
+        low = np.where(cut & (goal < start), high - config.max_side_m, low)
+        self._origin_xy = low
+        shape = np.ceil((high - low) / config.resolution_m)
         self._hits = np.zeros((int(shape[1]), int(shape[0])), dtype=bool)
         self._plan, self._planned_ns = None, None
 
     def add(self, points_body_m: np.ndarray, T_odom_body: np.ndarray) -> None:
         """Obstacle points (N, 2) (forward, left) seen from the body pose T_odom_body (4x4)."""
         near = points_body_m[np.linalg.norm(points_body_m, axis=1) <= self.config.range_m]
-        xy = near @ T_odom_body[:2, :2].T + T_odom_body[:2, 3]
-        cols, rows = np.floor((xy - self._origin_xy) / self.config.resolution_m).astype(int).T
-        inside = (rows >= 0) & (rows < self._hits.shape[0]) & (cols >= 0) & (cols < self._hits.shape[1])
+        rows, cols, inside = self._cells(near @ T_odom_body[:2, :2].T + T_odom_body[:2, 3])
         self._hits[rows[inside], cols[inside]] = True
 
     def waypoint(self, xy_m: np.ndarray, now_ns: int) -> np.ndarray:
         """Where the policy should head from xy_m (odom frame, (2,)): the route's waypoint, or the
-        goal itself where the route has nothing better (the base off the grid, no path through
-        the seen obstacles)."""
+        goal itself where the route has no path through the seen obstacles."""
         config = self.config
+        xy = (float(xy_m[0]), float(xy_m[1]))
+        beyond = self._plan is not None and self._plan[2] != tuple(self._goal_xy)
+        if not self._covers(xy) or (beyond and np.hypot(*np.subtract(self._plan[2], xy)) < config.margin_m):
+            self.reset(np.asarray(xy), self._goal_xy)  # roll the grid on with the base
         if self._planned_ns is None or now_ns - self._planned_ns >= config.replan_s * 1e9:
             self._plan, self._planned_ns = self._replan(), now_ns
         if self._plan is None:
             return self._goal_xy
-        grid, dist = self._plan
-        xy = (float(xy_m[0]), float(xy_m[1]))
-        r, c = grid.cell(xy)
-        if not (0 <= r < dist.shape[0] and 0 <= c < dist.shape[1]):
-            return self._goal_xy
-        cell = (r, c) if grid.free[r, c] else grid.cell(grid.nearest_free(xy))
+        grid, dist, target = self._plan
+        cell = grid.cell(xy)
+        cell = cell if grid.free[cell] else grid.cell(grid.nearest_free(xy))
         if not np.isfinite(dist[cell]):
             return self._goal_xy
-        return np.asarray(pursuit_target(grid, dist, cell, xy, tuple(self._goal_xy), config.lookahead_m))
+        return np.asarray(pursuit_target(grid, dist, cell, xy, target, config.lookahead_m))
 
-    def _replan(self) -> tuple[NavGrid, np.ndarray] | None:
-        """The inflated grid of the seen obstacles and its distance field (metres, inf where
-        unreachable) from the free cell nearest the goal, which may lie inside an object."""
+    def _cells(self, xy_m: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Rows, columns and whether they lie on the grid, of points (N, 2) in the odom frame."""
+        cols, rows = np.floor((xy_m - self._origin_xy) / self.config.resolution_m).astype(int).T
+        return rows, cols, (rows >= 0) & (rows < self._hits.shape[0]) & (cols >= 0) & (cols < self._hits.shape[1])
+
+    def _covers(self, xy_m: tuple[float, float]) -> bool:
+        return bool(self._cells(np.array([xy_m]))[2][0])
+
+    def _replan(self) -> tuple[NavGrid, np.ndarray, tuple[float, float]] | None:
+        """The inflated grid of the seen obstacles, its distance field (metres, inf where
+        unreachable) from the free cell nearest the goal (which may lie inside an object), and the
+        point the route leads to: the goal, or that cell for a goal beyond the grid."""
         grid = NavGrid.from_masks(np.ones_like(self._hits), self._hits, tuple(self._origin_xy),
                                   self.config.resolution_m, self.inflation_m)
+        goal = (float(self._goal_xy[0]), float(self._goal_xy[1]))
         try:
-            r, c = grid.cell(grid.nearest_free(tuple(self._goal_xy)))
+            nearest = grid.nearest_free(goal)
         except SimError:  # every cell within the base's radius of a seen obstacle
             return None
+        r, c = grid.cell(nearest)
         dist = dijkstra(step_graph(grid.free, grid.resolution_m), indices=r * grid.shape[1] + c)
-        return grid, dist.reshape(grid.shape)
+        return grid, dist.reshape(grid.shape), goal if self._covers(goal) else nearest

@@ -1,9 +1,12 @@
 """The route: seen obstacles on a grid, a shortest path around them, a waypoint a lookahead down it."""
 
+import tracemalloc
+
 import numpy as np
 import pytest
 
 from localnav_ros.navigation.route import Route, RouteConfig
+from localnav_ros.navigation.sru_errors import NavigationError
 
 S = 1_000_000_000
 
@@ -59,12 +62,39 @@ def test_obstacles_seen_after_a_plan_count_from_the_next_replan():
     assert route.waypoint(base, S)[1] > 0.3  # replan_s 1 s: now around the wall
 
 
-def test_the_goal_itself_without_a_path_or_off_the_grid():
+def test_the_goal_itself_without_a_path():
     ring = np.stack([np.cos(a) * np.array([1.0, 0.0]) + np.sin(a) * np.array([0.0, 1.0])
                      for a in np.linspace(0.0, 2.0 * np.pi, 200)])
     enclosed = _route((5.0, 0.0), ring)
     np.testing.assert_allclose(enclosed.waypoint(np.zeros(2), 0), [5.0, 0.0])
-    np.testing.assert_allclose(_route((5.0, 0.0)).waypoint(np.array([30.0, 30.0]), 0), [5.0, 0.0])
+
+
+def test_off_the_grid_the_route_starts_again_around_the_base():
+    """After a jump of the odom frame, say: the old map is forgotten, not read in the wrong place."""
+    route = _route((5.0, 0.05), _wall(2.0, -3.0, 3.0))
+    base = np.array([30.05, 0.05])
+    waypoint = route.waypoint(base, 0)
+    assert np.linalg.norm(waypoint - base) == pytest.approx(1.5, abs=0.15)
+    assert waypoint[0] < base[0]
+
+
+def test_a_far_goal_gets_a_bounded_grid_that_rolls_on_with_the_base():
+    goal = np.array([1000.0, 1000.0])
+    tracemalloc.start()
+    route = _route(tuple(goal))
+    peak_bytes = tracemalloc.get_traced_memory()[1]
+    tracemalloc.stop()
+    assert peak_bytes < 10e6  # the whole box would be 10^8 cells
+    toward = goal / np.linalg.norm(goal)
+    for base in (np.array([0.05, 0.05]), toward * 27.5):  # the second 0.7 m from the grid's far corner
+        waypoint = route.waypoint(base, 0)
+        assert np.linalg.norm(waypoint - base) == pytest.approx(1.5, abs=0.15)
+        assert np.dot(waypoint - base, toward) > 1.3
+
+
+def test_a_grid_side_within_twice_the_margin_is_refused():
+    with pytest.raises(NavigationError, match="max_side_m"):
+        RouteConfig(margin_m=4.0, max_side_m=8.0)
 
 
 def test_a_new_goal_forgets_the_map():
