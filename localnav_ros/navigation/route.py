@@ -15,7 +15,8 @@ The grid covers the start and the goal with a margin and is rebuilt for a new go
 drifts little over one goal. Its side is bounded (a 1 km goal would need 10^8 cells): a goal
 beyond the grid is approached through the grid's free cell nearest it, and the grid is rebuilt
 around the base when the base comes within the margin of that cell or leaves the grid (after a
-jump of the odom frame, say).
+jump of the odom frame, say). Single marks are never cleared; where they close every way from
+the base, all are dropped.
 """
 
 from __future__ import annotations
@@ -92,7 +93,7 @@ class Route:
 
     def waypoint(self, xy_m: np.ndarray, now_ns: int) -> np.ndarray:
         """Where the policy should head from xy_m (odom frame, (2,)): the route's waypoint, or the
-        goal itself where the route has no path through the seen obstacles."""
+        goal itself where even the current view leaves no path."""
         config = self.config
         xy = (float(xy_m[0]), float(xy_m[1]))
         beyond = self._plan is not None and self._plan[2] != tuple(self._goal_xy)
@@ -100,14 +101,25 @@ class Route:
             self.reset(np.asarray(xy), self._goal_xy)  # roll the grid on with the base
         if self._planned_ns is None or now_ns - self._planned_ns >= config.replan_s * 1e9:
             self._plan, self._planned_ns = self._replan(), now_ns
-        if self._plan is None:
+            if self._start_cell(xy) is None and self._hits.any():
+                # nav2's clear-costmap recovery: the marks closing every way may be gone (a person
+                # who walked across, a door since opened); the next frames mark what is still there.
+                self._hits[:] = False
+                self._plan = self._replan()
+        cell = self._start_cell(xy)
+        if cell is None:
             return self._goal_xy
         grid, dist, target = self._plan
-        cell = grid.cell(xy)
-        cell = cell if grid.free[cell] else grid.cell(grid.nearest_free(xy))
-        if not np.isfinite(dist[cell]):
-            return self._goal_xy
         return np.asarray(pursuit_target(grid, dist, cell, xy, target, config.lookahead_m))
+
+    def _start_cell(self, xy_m: tuple[float, float]) -> tuple[int, int] | None:
+        """The free cell a path from xy_m starts in (on the grid), or None without a path."""
+        if self._plan is None:
+            return None
+        grid, dist, _ = self._plan
+        cell = grid.cell(xy_m)
+        cell = cell if grid.free[cell] else grid.cell(grid.nearest_free(xy_m))
+        return cell if np.isfinite(dist[cell]) else None
 
     def _cells(self, xy_m: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Rows, columns and whether they lie on the grid, of points (N, 2) in the odom frame."""

@@ -62,11 +62,18 @@ def test_obstacles_seen_after_a_plan_count_from_the_next_replan():
     assert route.waypoint(base, S)[1] > 0.3  # replan_s 1 s: now around the wall
 
 
-def test_the_goal_itself_without_a_path():
+def test_with_every_way_closed_the_route_forgets_its_marks():
+    """nav2's clear-costmap recovery: a ring of marks around the base (someone walked across
+    the door, say) is dropped, and what the camera sees next is mapped again."""
     ring = np.stack([np.cos(a) * np.array([1.0, 0.0]) + np.sin(a) * np.array([0.0, 1.0])
                      for a in np.linspace(0.0, 2.0 * np.pi, 200)])
-    enclosed = _route((5.0, 0.0), ring)
-    np.testing.assert_allclose(enclosed.waypoint(np.zeros(2), 0), [5.0, 0.0])
+    route = _route((5.0, 0.05), ring)
+    base = np.array([0.05, 0.05])
+    waypoint = route.waypoint(base, 0)
+    assert np.linalg.norm(waypoint - base) == pytest.approx(1.5, abs=0.15)
+    assert waypoint[1] == pytest.approx(0.05, abs=0.1)
+    route.add(_wall(2.0, -3.0, 0.5), np.eye(4))
+    assert route.waypoint(base, S)[1] > 0.3
 
 
 def test_off_the_grid_the_route_starts_again_around_the_base():
