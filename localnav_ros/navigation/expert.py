@@ -137,11 +137,14 @@ class Expert:
             r, c = grid.cell(xy)
             if 0 <= r < dist.shape[0] and 0 <= c < dist.shape[1] and np.isfinite(dist[r, c]) and grid.free[r, c]:
                 return self._toward(grid, dist, (r, c), xy, yaw_rad)
-        grid, dist = self.fields[-1]
-        cell = grid.cell(grid.nearest_free(xy))
-        if not np.isfinite(dist[cell]):
-            raise NavigationError(f"expert found no path from {xy} to {self.goal_xy} on {len(self.fields)} grid(s)")
-        return self._toward(grid, dist, cell, xy, yaw_rad)
+        # Off every field: steered from the nearest free cell of the least inflated grid, or where
+        # that has no path (a pocket sealed at that inflation, where a rollout once pushed the
+        # robot), of the first other grid whose nearest free cell has one.
+        for grid, dist in (self.fields[-1], *self.fields[:-1]):
+            cell = grid.cell(grid.nearest_free(xy))
+            if np.isfinite(dist[cell]):
+                return self._toward(grid, dist, cell, xy, yaw_rad)
+        raise NavigationError(f"expert found no path from {xy} to {self.goal_xy} on {len(self.fields)} grid(s)")
 
     def _toward(self, grid: GridLike, dist: np.ndarray, cell: tuple[int, int], xy: tuple[float, float],
                 yaw_rad: float) -> tuple[float, float, float]:

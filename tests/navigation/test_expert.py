@@ -48,3 +48,19 @@ def test_an_unreachable_goal_raises_with_both_points():
     expert = Expert(ExpertConfig(), [_room(gap=False)], (4.5, 1.0))
     with pytest.raises(NavigationError, match=r"\(1.5, 1.0\).*\(4.5, 1.0\)"):
         expert.command((1.5, 1.0), 0.0)
+
+
+def test_in_a_pocket_sealed_on_the_least_inflated_grid_the_expert_steers_out_on_another():
+    """A 2.1 m block with a 0.9 m hole: the hole is free but sealed at 0.25 m inflation and
+    filled at 0.5 m. A DAgger rollout once pushed the robot beside such a pocket, and the expert
+    raised there; now it steers from the 0.5 m grid's nearest free cell, behind the robot."""
+    floor = np.ones((60, 60), bool)
+    blocked = np.zeros((60, 60), bool)
+    blocked[:, [0, -1]] = blocked[[0, -1], :] = True
+    blocked[20:41, 20:41] = True
+    blocked[26:35, 26:35] = False
+    grids = [NavGrid.from_masks(floor, blocked, (0.0, 0.0), 0.1, robot_radius_m=r) for r in (0.5, 0.25)]
+    xy = (2.75, 3.05)
+    assert np.isinf(grids[1].distance_field([(5.0, 5.0)])[grids[1].cell(grids[1].nearest_free(xy))])
+    vx, vy, wz = Expert(ExpertConfig(), grids, (5.0, 5.0)).command(xy, 0.0)
+    assert (vx, vy) == (0.0, 0.0) and wz > 0.5
