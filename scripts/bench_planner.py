@@ -2,6 +2,7 @@
 
     .venv/bin/python scripts/bench_planner.py            # 100 episodes in 20 held-out homes
     .venv/bin/python scripts/bench_planner.py --quick    # 10 episodes in 5 homes (CI smoke run)
+    .venv/bin/python scripts/bench_planner.py --depth-noise  # the same with the ZED2i's depth errors
 
 Episodes have 2-10 m geodesic distance in homes whose seeds the training never saw; the
 privileged expert runs the same episodes as the reference. Both go through the same controller
@@ -86,6 +87,8 @@ def main() -> None:
     parser.add_argument("--quick", action="store_true", help="10 episodes in 5 homes")
     parser.add_argument("--weights", type=Path, default=DEFAULT_WEIGHTS)
     parser.add_argument("--threads", type=int, default=1, help="torch threads (1: what one planner core gets)")
+    parser.add_argument("--depth-noise", action="store_true",
+                        help="render the ZED2i's depth errors (noise, holes, range limits) instead of clean depth")
     args = parser.parse_args()
     torch.set_num_threads(args.threads)
     homes, per_home = (TEST_HOME_SEEDS[:5], 2) if args.quick else (TEST_HOME_SEEDS, 5)
@@ -94,7 +97,7 @@ def main() -> None:
     policy_results, expert_results = [], []
     t0 = time.monotonic()
     for seed in homes:
-        world = SimWorld(seed)
+        world = SimWorld(seed, depth_noise=args.depth_noise)
         for i, episode in enumerate(sample_episodes(world, per_home, seed=seed)):
             policy_results.append(run_episode(world, episode, planner, rollout))
             expert = ImitationSource(ExpertConfig(), (*world.planning_grids, world.navgrid), episode.goal_xy, None, 1.0, seed=i)
@@ -102,7 +105,8 @@ def main() -> None:
     policy, expert = summarise(policy_results), summarise(expert_results)
     step_ms, step_cpu_ms = step_time_ms(planner, 50 if args.quick else 300)
     tick_ms, tick_max_ms = tick_time_ms(planner, 50 if args.quick else 300)
-    print(f"{len(policy_results)} episodes in {len(homes)} unseen homes, {time.monotonic() - t0:.0f} s")
+    depth = "ZED2i depth errors" if args.depth_noise else "clean depth"
+    print(f"{len(policy_results)} episodes in {len(homes)} unseen homes, {depth}, {time.monotonic() - t0:.0f} s")
     for name, r in (("planner", policy), ("expert ", expert)):
         print(f"  {name}: success {r['sr']:.1%}, SPL {r['spl']:.3f}, steps in collision {r['collision_pct']:.2f}%, "
               f"recoveries per episode {r['recoveries']:.2f}")
@@ -111,7 +115,7 @@ def main() -> None:
           f"{step_ms / CONTROL_PERIOD_MS:.1%} of the {CONTROL_PERIOD_MS:.0f} ms control period (CPU time {step_cpu_ms:.2f} ms)")
     print(f"  whole controller tick (step + safety layer with obstacle memory + route): median {tick_ms:.2f} ms = "
           f"{tick_ms / CONTROL_PERIOD_MS:.1%} of the period, largest {tick_max_ms:.2f} ms (a route replan)")
-    print(f"BENCH planner episodes={len(policy_results)} sr={policy['sr']:.3f} spl={policy['spl']:.3f} "
+    print(f"BENCH planner episodes={len(policy_results)} depth_noise={int(args.depth_noise)} sr={policy['sr']:.3f} spl={policy['spl']:.3f} "
           f"collision_pct={policy['collision_pct']:.2f} recoveries={policy['recoveries']:.2f} expert_sr={expert['sr']:.3f} expert_spl={expert['spl']:.3f} "
           f"expert_collision_pct={expert['collision_pct']:.2f} step_ms={step_ms:.2f} step_cpu_ms={step_cpu_ms:.2f} "
           f"step_fraction_of_period={step_ms / CONTROL_PERIOD_MS:.4f} tick_ms={tick_ms:.2f} tick_max_ms={tick_max_ms:.2f}")

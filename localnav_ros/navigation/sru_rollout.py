@@ -19,7 +19,7 @@ from localnav_ros.navigation.safety import SafetyConfig
 from localnav_ros.navigation.sru_controller import CommandSource, ControllerConfig, PlannerController, PlannerState
 from localnav_ros.navigation.sru_errors import NavigationError
 from localnav_ros.sim.agents import BodyPose, QuadrupedAgent, QuadrupedConfig
-from localnav_ros.sim.camera import ZED2I_640X360, CameraIntrinsics
+from localnav_ros.sim.camera import ZED2I_640X360, CameraIntrinsics, ZedDepthModel
 from localnav_ros.sim.errors import SimError
 from localnav_ros.sim.home import generate_home
 from localnav_ros.sim.navgrid import NavGrid
@@ -85,11 +85,13 @@ class SimWorld:
 
     navgrid (robot radius ROBOT_RADIUS_M) judges collisions; planning_grids, inflated more, are what
     the expert plans on (the most inflated one that connects start and goal), so its paths keep
-    a margin from walls where the home allows instead of grazing them.
+    a margin from walls where the home allows instead of grazing them. depth_noise renders what a
+    ZED2i publishes instead of clean depth (sim.camera.ZedDepthModel, seeded by the home), to
+    measure what sensor errors cost; training and the default benchmark use clean depth.
     """
 
     def __init__(self, home_seed: int, render_scale: float = 0.2,
-                 planning_radii_m: tuple[float, ...] = (0.4, 0.32)) -> None:
+                 planning_radii_m: tuple[float, ...] = (0.4, 0.32), depth_noise: bool = False) -> None:
         k = ZED2I_640X360
         self.intrinsics = CameraIntrinsics(round(k.width * render_scale), round(k.height * render_scale),
                                            k.fx * render_scale, k.fy * render_scale,
@@ -98,10 +100,14 @@ class SimWorld:
         self.navgrid = NavGrid.from_home(self.home, robot_radius_m=ROBOT_RADIUS_M)
         self.planning_grids = tuple(NavGrid.from_home(self.home, robot_radius_m=r) for r in planning_radii_m)
         self.renderer = Renderer(self.home, self.intrinsics)
+        self.depth_model = ZedDepthModel().scaled(render_scale) if depth_noise else None
+        self._rng = np.random.default_rng([home_seed, 2])
 
     def render_depth(self, T_map_optical: np.ndarray) -> np.ndarray:
-        """Clean z-depth (H, W) metres from an optical-frame pose."""
-        return self.renderer.render(T_map_optical).depth_m
+        """z-depth (H, W) metres from an optical-frame pose: clean, or with the ZED's errors
+        (range-squared noise, NaN holes at edges and the left band, -inf / +inf out of range)."""
+        depth_m = self.renderer.render(T_map_optical).depth_m
+        return depth_m if self.depth_model is None else self.depth_model.apply(depth_m, self._rng)
 
 
 def sample_episodes(world: SimWorld, n: int, seed: int, min_geodesic_m: float = 2.0,

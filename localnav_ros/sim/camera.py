@@ -8,7 +8,7 @@ stereo match fails (occlusion edges, the left image border the right camera cann
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
@@ -66,6 +66,14 @@ class ZedDepthModel:
     left_band_px: int = 8
     dropout_p: float = 0.002
     noise_cell_px: int = 8
+
+    def scaled(self, scale: float) -> ZedDepthModel:
+        """The model for images rendered at scale times the 640-pixel width: its pixel pitches
+        (noise cell, left band, edge half width) shrink with the image, so errors keep their
+        angular size; per-pixel dropout and the metric terms stay."""
+        return replace(self, edge_px=max(1, round(self.edge_px * scale)),
+                       left_band_px=max(1, round(self.left_band_px * scale)),
+                       noise_cell_px=max(1, round(self.noise_cell_px * scale)))
 
     def apply(self, depth_m: np.ndarray, rng: np.random.Generator) -> np.ndarray:
         """Noisy float32 depth from a clean z-depth image (inf where nothing is hit)."""

@@ -61,3 +61,11 @@ def test_same_seed_gives_the_same_noise():
 def test_a_non_image_is_rejected():
     with pytest.raises(SimError, match="one \\(H, W\\) image"):
         ZedDepthModel().apply(np.zeros((2, 3, 4)), np.random.default_rng(0))
+
+
+def test_a_scaled_model_keeps_the_errors_angular_size():
+    small = ZedDepthModel().scaled(0.2)  # the planner rollouts' 128 x 72 render
+    assert (small.noise_cell_px, small.left_band_px, small.edge_px) == (2, 2, 1)
+    assert small.sigma_per_m2 == ZedDepthModel().sigma_per_m2 and small.dropout_p == ZedDepthModel().dropout_p
+    out = small.apply(np.full((72, 128), 3.0, np.float32), np.random.default_rng(3))
+    assert np.isnan(out[:, :2]).all() and np.isfinite(out[:, 2:]).mean() > 0.99
