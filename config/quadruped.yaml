@@ -42,6 +42,7 @@ sru_planner:
     obstacle_memory_s: 3.0                 # obstacles out of view still stop the base for this long
     stall_ticks: 2                         # ticks commanded but not moving before the direction counts as blocked
     max_deflection_deg: 25.0               # a blocked move turns up to this far to a clear direction; 0 stops instead
+    sensor_min_depth_m: 0.3                # the ZED wrapper's depth.min_depth (config/zed/): closer reads -inf
     recovery_window_s: 4.0                 # moved less than recovery_min_progress_m in this long: spin to a clear heading; 0 off
     recovery_min_progress_m: 0.25
     route_lookahead_m: 1.5                 # the policy heads for a point this far down a path around the obstacles seen; 0 off

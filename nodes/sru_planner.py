@@ -43,6 +43,7 @@ class SruPlannerNode(Node):
             memory=MemoryConfig(duration_s=self.declare_parameter("obstacle_memory_s", 3.0),
                                 stall_ticks=self.declare_parameter("stall_ticks", 2)),
             max_deflection_rad=math.radians(self.declare_parameter("max_deflection_deg", 25.0)),
+            sensor_min_depth_m=self.declare_parameter("sensor_min_depth_m", 0.3),
             horizontal_fov_rad=math.radians(self.declare_parameter("horizontal_fov_deg", 100.0)),
             depth_timeout_s=self.declare_parameter("depth_timeout_s", 0.5),
             odom_timeout_s=self.declare_parameter("odom_timeout_s", 0.5),

@@ -81,6 +81,8 @@ class SafetyConfig:
     # scaled by the cosine of the turn; 0 stops instead.
     max_deflection_rad: float = math.radians(25.0)
     deflection_step_rad: float = math.radians(5.0)
+    # The depth camera's minimum range (the ZED wrapper's depth.min_depth): closer, it reports -inf.
+    sensor_min_depth_m: float = 0.3
     depth_timeout_s: float = 0.5
     odom_timeout_s: float = 0.5
     goal_timeout_s: float = 60.0
@@ -127,6 +129,9 @@ class SafetyResult:
     state: SafetyState
 
 
+RAY_TOLERANCE_M = 0.1  # two cells of the obstacle memory's thinning grid
+
+
 def _stale(now_ns: int, stamp_ns: int | None, timeout_s: float) -> bool:
     return stamp_ns is None or now_ns - stamp_ns > timeout_s * 1e9
 
@@ -141,18 +146,44 @@ def _nearest_in_corridor(config: SafetyConfig, forward: np.ndarray, left: np.nda
     return float(along[hit].min()) if hit.any() else math.inf
 
 
-def corridor_clearance_m(config: SafetyConfig, depth_m: np.ndarray, direction_rad: float) -> float:
+def corridor_clearance_m(config: SafetyConfig, depth_m: np.ndarray, direction_rad: float,
+                         remembered_xy_m: np.ndarray | None = None) -> float:
     """Distance along direction_rad (body frame, left positive) to the nearest depth point in the
-    robot-wide corridor, or +inf when nothing is there; -inf depth (too close) counts as 1 mm."""
+    robot-wide corridor, or +inf when nothing is there.
+
+    -inf depth says only that something is closer than the sensor's minimum range
+    (sensor_min_depth_m) along the pixel's ray, so it counts as 1 mm from the camera, unless a
+    remembered obstacle point (body frame, N x 2) lies on that column's ray within the range.
+    The camera saw that obstacle farther away a moment ago; its remembered place stands in for
+    the pixel (points_clearance_m checks it), so a base passing beside a door jamb is not
+    stopped by the jamb's -inf pixels at the edge of the view.
+    """
     depth = np.asarray(depth_m, dtype=np.float32)
     if depth.ndim != 2:
         raise NavigationError(f"depth for the safety check has shape {depth.shape}; pass (H, W) metres")
-    z = np.where(np.isneginf(depth), 1e-3, depth)
     width = depth.shape[1]
     focal_px = (width / 2.0) / math.tan(config.horizontal_fov_rad / 2.0)
     left_per_m = ((width - 1) / 2.0 - np.arange(width)) / focal_px  # y_left / z for each column
+    too_close = np.isneginf(depth)
+    if too_close.any() and remembered_xy_m is not None and len(remembered_xy_m):
+        too_close &= ~_remembered_on_ray(config, np.asarray(remembered_xy_m, float), left_per_m)[None, :]
+    z = np.where(too_close, np.float32(1e-3), depth)
+    valid = np.isfinite(z)
+    z = np.where(valid, z, np.float32(0.0))
     forward = z + config.camera_forward_offset_m
-    return _nearest_in_corridor(config, forward, z * left_per_m[None, :], direction_rad, np.isfinite(z))
+    return _nearest_in_corridor(config, forward, z * left_per_m[None, :], direction_rad, valid)
+
+
+def _remembered_on_ray(config: SafetyConfig, points_xy_m: np.ndarray, left_per_m: np.ndarray) -> np.ndarray:
+    """Per image column: a remembered point lies within RAY_TOLERANCE_M of the column's ray, no
+    farther ahead of the camera than the sensor's minimum range (plus the tolerance)."""
+    ahead = points_xy_m[:, 0] - config.camera_forward_offset_m
+    near = points_xy_m[(ahead > 0.0) & (ahead <= config.sensor_min_depth_m + RAY_TOLERANCE_M)]
+    if not len(near):
+        return np.zeros(left_per_m.shape, dtype=bool)
+    ahead = near[:, 0] - config.camera_forward_offset_m
+    off_ray = np.abs(near[None, :, 1] - ahead[None, :] * left_per_m[:, None])
+    return (off_ray <= RAY_TOLERANCE_M).any(axis=1)
 
 
 def points_clearance_m(config: SafetyConfig, points_xy_m: np.ndarray, direction_rad: float) -> float:
@@ -197,7 +228,7 @@ def _obstacle_reason(config: SafetyConfig, inputs: SafetyInputs, command: np.nda
         return SafetyReason.UNSEEN_DIRECTION
     clearance_m = math.inf
     if inputs.depth_m is not None:
-        clearance_m = corridor_clearance_m(config, inputs.depth_m, direction)
+        clearance_m = corridor_clearance_m(config, inputs.depth_m, direction, inputs.remembered_xy_m)
     if inputs.remembered_xy_m is not None and len(inputs.remembered_xy_m):
         clearance_m = min(clearance_m, points_clearance_m(config, inputs.remembered_xy_m, direction))
     return SafetyReason.OBSTACLE if clearance_m < config.stop_distance_m else SafetyReason.OK

@@ -193,7 +193,7 @@ class PlannerController:
         self.recovery.update(T_odom_body[:2, 3], yaw_of(T_odom_body[:3, :3]), goal_body, now_ns)
         if not self.recovery.active:
             return None
-        clear_m = min(corridor_clearance_m(self.config.safety, inputs.depth_m, 0.0),
+        clear_m = min(corridor_clearance_m(self.config.safety, inputs.depth_m, 0.0, inputs.remembered_xy_m),
                       points_clearance_m(self.config.safety, inputs.remembered_xy_m, 0.0))
         command = self.recovery.command(clear_m, goal_body, now_ns)
         if command is None:

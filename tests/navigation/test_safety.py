@@ -59,6 +59,24 @@ def test_too_close_for_the_sensor_counts_as_an_obstacle():
     assert apply_safety(SafetyConfig(), _inputs(depth), (0.5, 0.0, 0.0), _moving_state()).reason is SafetyReason.OBSTACLE
 
 
+def test_too_close_beside_a_remembered_jamb_does_not_stop_a_move_past_it():
+    """A door jamb 0.25 m to the left of the path, 0.25 m ahead of the camera at 45 degrees: too
+    close for the sensor, so its pixels at the left of the view are -inf. Alone they stop the base
+    (the sensor cannot say how close); with the jamb remembered from farther away, its real place
+    (outside the 0.2 m corridor) is checked instead."""
+    config = SafetyConfig(camera_forward_offset_m=0.3, robot_half_width_m=0.2)
+    depth = np.full((40, 64), 5.0, np.float32)
+    depth[:, :9] = -np.inf  # rays 41-50 degrees to the left
+    jamb = np.array([[0.55, 0.25], [0.55, 0.3]])
+    alone = apply_safety(config, _inputs(depth), (0.5, 0.0, 0.0), _moving_state())
+    assert alone.reason is SafetyReason.OBSTACLE
+    remembered = apply_safety(config, _inputs(depth, remembered_xy_m=jamb), (0.5, 0.0, 0.0), _moving_state())
+    assert remembered.reason is SafetyReason.OK
+    assert corridor_clearance_m(config, depth, 0.0, jamb) == pytest.approx(5.3)  # the wall 5 m beyond the camera
+    far = np.array([[1.2, 0.9]])  # on those rays, but beyond the sensor's range: explains nothing
+    assert corridor_clearance_m(config, depth, 0.0, far) == pytest.approx(0.301)
+
+
 def test_motion_outside_the_camera_view_is_refused():
     result = apply_safety(SafetyConfig(), _inputs(), (-0.3, 0.0, 0.0), _moving_state())
     assert result.reason is SafetyReason.UNSEEN_DIRECTION
