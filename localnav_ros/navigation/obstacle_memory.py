@@ -50,11 +50,15 @@ class MemoryConfig:
     stall_ticks: int = 2
 
 
-def obstacle_points(mount: CameraMount, config: MemoryConfig, depth_m: np.ndarray) -> np.ndarray:
+def obstacle_points(mount: CameraMount, config: MemoryConfig, depth_m: np.ndarray,
+                    too_close_m: float | None = None) -> np.ndarray:
     """Body-frame (forward, left) metres, shape (N, 2), of depth pixels at obstacle height.
 
     A pinhole with square pixels and a centred principal point, the same camera model as the
     corridor check; pixels without a finite depth (too close, too far, no match) are skipped.
+    With too_close_m (the sensor's minimum range), a -inf pixel counts as a point that far along
+    its ray instead: something is there, at most that far. That suits a map to plan around, not
+    the safety check, which must not take the point for the obstacle's true distance.
     """
     depth = np.asarray(depth_m, dtype=np.float32)
     if depth.ndim != 2:
@@ -63,6 +67,8 @@ def obstacle_points(mount: CameraMount, config: MemoryConfig, depth_m: np.ndarra
     stride = max(1, math.ceil(width / _MAX_COLUMNS))
     rows, cols = np.arange(0, height, stride), np.arange(0, width, stride)
     sampled = depth[np.ix_(rows, cols)].astype(np.float64)
+    if too_close_m is not None:
+        sampled[np.isneginf(sampled)] = too_close_m
     valid = np.isfinite(sampled) & (sampled > 0.0)
     focal_px = (width / 2.0) / math.tan(mount.horizontal_fov_rad / 2.0)
     v, u = np.nonzero(valid)

@@ -206,11 +206,11 @@ class PlannerController:
         depth_m, stamp_ns = self._depth
         if stamp_ns == self._remembered_stamp_ns or (safety.memory.duration_s <= 0.0 and not self.route.enabled):
             return
-        points = obstacle_points(safety.mount, safety.memory, depth_m)
         if safety.memory.duration_s > 0.0:
-            self._memory.add(points, T_odom_body, stamp_ns)
+            self._memory.add(obstacle_points(safety.mount, safety.memory, depth_m), T_odom_body, stamp_ns)
         if self.route.enabled:
-            self.route.add(points, T_odom_body)
+            self.route.add(obstacle_points(safety.mount, safety.memory, depth_m, safety.sensor_min_depth_m),
+                           T_odom_body)
         self._remembered_stamp_ns = stamp_ns
 
     def _remembered_obstacles(self, T_odom_body: np.ndarray, lin_vel_body_mps: np.ndarray,

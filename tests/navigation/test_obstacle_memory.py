@@ -31,6 +31,16 @@ def test_a_wall_ahead_is_kept_at_its_distance_and_the_floor_is_not():
     assert len(obstacle_points(MOUNT, MemoryConfig(), _floor_depth(MOUNT))) == 0
 
 
+def test_too_close_pixels_count_at_the_sensor_range_only_when_asked():
+    near = np.full((40, 64), np.inf, np.float32)
+    near[:, 28:36] = -np.inf  # something closer than 0.3 m straight ahead
+    assert len(obstacle_points(MOUNT, MemoryConfig(), near)) == 0
+    marked = obstacle_points(MOUNT, MemoryConfig(), near, too_close_m=0.3)
+    assert len(marked) > 0
+    np.testing.assert_allclose(marked[:, 0], 0.6)  # 0.3 m beyond a camera 0.3 m ahead of the base centre
+    assert np.abs(marked[:, 1]).max() < 0.1
+
+
 def test_a_camera_pitched_down_still_tells_the_floor_from_a_wall():
     pitched = CameraMount(0.3, 0.6, math.radians(10.0), math.radians(100.0))
     # The floor as the pitched camera sees it: each row's ray tilted 10 degrees further down.

@@ -74,6 +74,21 @@ def test_with_the_route_the_policy_heads_for_its_waypoint_around_a_seen_wall():
     assert abs(source.last_state[13]) > 0.5  # goal direction's left component: turned aside
 
 
+def test_the_route_plans_around_what_is_too_close_for_the_sensor():
+    """-inf straight ahead (something within the ZED's 0.3 m): the route marks it at that range
+    and its waypoint turns aside, where nothing in the image has a depth to mark."""
+    source = CountingSource()
+    controller = PlannerController(ControllerConfig(), source)
+    controller.set_goal(np.array([6.0, 0.0, 0.0]), "g", 0)
+    depth = np.full((40, 64), np.inf, np.float32)
+    depth[:, 8:56] = -np.inf
+    controller.on_depth(depth, 100 * MS)
+    controller.on_odom(np.eye(4), np.zeros(3), np.zeros(3), 100 * MS)
+    controller.on_enable(True, 100 * MS)
+    controller.tick(100 * MS)
+    assert abs(source.last_state[13]) > 0.5  # goal direction's left component: turned aside
+
+
 def test_stale_inputs_stop_without_running_the_network():
     source = CountingSource()
     controller = PlannerController(ControllerConfig(), source)
