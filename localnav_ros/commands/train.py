@@ -1,4 +1,4 @@
-"""`localnav train traces|sft|rl|export|quantize`: the training pipeline's stages.
+"""`localnav train traces|sft|rl|export|import-adapter|quantize`: the training pipeline's stages.
 
 Each verb reads a YAML config from config/training/ (fields override by name), runs one
 stage of localnav_ros.training and writes into --out with provenance. `traces` has no YAML:
@@ -81,6 +81,11 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
         "--sdist", type=Path, default=None, help="local llama-cpp-python sdist instead of downloading it",
     )
     export.add_argument("--out", type=Path, required=True)
+
+    imported = verbs.add_parser("import-adapter", help="an adapter GGUF back to a peft folder, to train on from it")
+    imported.add_argument("--adapter", default="embedded", help="'embedded' (the shipped SFT adapter) or a GGUF")
+    imported.add_argument("--base", default="embedded", help="'embedded', a GGUF or a Hugging Face folder")
+    imported.add_argument("--out", type=Path, required=True)
 
     quantize = verbs.add_parser("quantize", help="quantize an F16 GGUF and measure KL and throughput")
     quantize.add_argument("--model", type=Path, required=True, help="the unquantized (F16) GGUF")
@@ -219,6 +224,16 @@ def run_export_verb(args: argparse.Namespace, cache_dir: Path) -> int:
     return 0
 
 
+def run_import_verb(args: argparse.Namespace, cache_dir: Path) -> int:
+    """`train import-adapter`."""
+    from localnav_ros.decider.llama_loading import EMBEDDED_ADAPTER_PATH
+    from localnav_ros.training import import_lora_gguf, resolve_base
+
+    adapter = EMBEDDED_ADAPTER_PATH if args.adapter == "embedded" else Path(args.adapter)
+    print(f"adapter: {import_lora_gguf(adapter, resolve_base(args.base, cache_dir), args.out)}")
+    return 0
+
+
 def run_quantize_verb(args: argparse.Namespace, cache_dir: Path) -> int:
     """`train quantize`."""
     from localnav_ros.training import (
@@ -243,6 +258,7 @@ VERBS = {
     "sft": run_sft_verb,
     "rl": run_rl_verb,
     "export": run_export_verb,
+    "import-adapter": run_import_verb,
     "quantize": run_quantize_verb,
 }
 

@@ -40,7 +40,7 @@ from localnav_ros.training.dataset import (
 )
 from localnav_ros.training.errors import TrainingError
 from localnav_ros.training.eval import EvalConfig, EvalRow, ablation_table, aggregate, profile_table
-from localnav_ros.training.export import export_lora_gguf, export_model_gguf, merge_adapters
+from localnav_ros.training.export import export_lora_gguf, export_model_gguf, import_lora_gguf, merge_adapters
 from localnav_ros.training.grpo import (
     BranchingEnv,
     Completion,
@@ -123,6 +123,7 @@ __all__ = [
     "export_lora_gguf",
     "export_model_gguf",
     "export_stage",
+    "import_lora_gguf",
     "exploration_reward",
     "git_revision",
     "group_advantages",

@@ -11,12 +11,13 @@ from __future__ import annotations
 
 import logging
 from pathlib import Path
+from typing import Any
 
 from localnav_ros.training.checkpoint import CheckpointMeta, git_revision, write_meta
 from localnav_ros.training.converter import Converter, run_converter
 from localnav_ros.training.errors import TrainingError
 
-__all__ = ["OUTTYPES", "export_lora_gguf", "export_model_gguf", "merge_adapters"]
+__all__ = ["OUTTYPES", "export_lora_gguf", "export_model_gguf", "import_lora_gguf", "merge_adapters"]
 
 logger = logging.getLogger(__name__)
 
@@ -79,3 +80,66 @@ def export_lora_gguf(
     arguments = [str(adapter_dir), "--base", str(base_dir), "--outfile", str(out_path), "--outtype", outtype]
     run_converter(converter, converter.convert_lora, arguments)
     return out_path
+
+
+def import_lora_gguf(adapter_gguf: Path, base_dir: Path, out_dir: Path) -> Path:
+    """A llama.cpp adapter GGUF as a peft LoRA folder on the llama-family base in base_dir.
+
+    export_lora_gguf's inverse, so SFT (`init_adapter`) and RL (`sft_adapter`) can go on from a
+    shipped adapter whose peft folder is gone. Tensor names map back through gguf-py's table
+    for the llama architecture; llama.cpp stores a llama's q and k rows permuted for its rotary
+    layout (LlamaModel.permute in the converter), which is undone on lora_B. Values are kept
+    as float32; alpha comes from the GGUF's adapter.lora.alpha.
+
+    Raises:
+        TrainingError: when the base is not a llama, or the GGUF is not a LoRA adapter for it.
+    """
+    import json
+
+    import gguf
+    import numpy as np
+    import torch
+    from peft import LoraConfig
+    from safetensors import safe_open
+    from safetensors.torch import save_file
+
+    hparams = json.loads((base_dir / "config.json").read_text())
+    if hparams.get("architectures") != ["LlamaForCausalLM"]:
+        raise TrainingError(f"{base_dir} is a {hparams.get('architectures')}; only llama-family adapters are imported")
+    reader = gguf.GGUFReader(str(adapter_gguf))
+    if "adapter.lora.alpha" not in reader.fields:
+        raise TrainingError(f"{adapter_gguf} has no adapter.lora.alpha; pass a llama.cpp LoRA adapter GGUF")
+    alpha = float(reader.fields["adapter.lora.alpha"].parts[-1][0])
+    tensors = {t.name: np.asarray(t.data, dtype=np.float32) for t in reader.tensors}
+    names = gguf.get_tensor_name_map(gguf.MODEL_ARCH.LLAMA, int(hparams["num_hidden_layers"]))
+    heads = {"q_proj": hparams["num_attention_heads"],
+             "k_proj": hparams.get("num_key_value_heads", hparams["num_attention_heads"])}
+    with safe_open(str(base_dir / "model.safetensors"), "pt") as base:
+        weights = [k for k in base.keys() if k.endswith(".weight")]
+    state, modules = {}, set()
+    for key in weights:
+        name = names.get_name(key, try_suffixes=(".weight",))
+        if name is None or f"{name}.lora_a" not in tensors:
+            continue
+        module = key.removesuffix(".weight")
+        lora_b = tensors.pop(f"{name}.lora_b")
+        leaf = module.rsplit(".", 1)[-1]
+        if leaf in heads:
+            lora_b = _unpermute_rows(lora_b, int(heads[leaf]))
+        state[f"base_model.model.{module}.lora_A.weight"] = torch.from_numpy(tensors.pop(f"{name}.lora_a").copy())
+        state[f"base_model.model.{module}.lora_B.weight"] = torch.from_numpy(np.ascontiguousarray(lora_b))
+        modules.add(leaf)
+    if not state or tensors:
+        raise TrainingError(f"{adapter_gguf}: {len(tensors)} tensors match no module of {base_dir}; is it this base's adapter?")
+    rank = next(iter(state.values())).shape[0]
+    out_dir.mkdir(parents=True, exist_ok=True)
+    LoraConfig(r=rank, lora_alpha=alpha, target_modules=sorted(modules), task_type="CAUSAL_LM",
+               base_model_name_or_path=str(base_dir)).save_pretrained(str(out_dir))
+    save_file(state, str(out_dir / "adapter_model.safetensors"))
+    logger.info("imported %s: %d modules, rank %d, alpha %g -> %s", adapter_gguf.name, len(state) // 2, rank, alpha, out_dir)
+    return out_dir
+
+
+def _unpermute_rows(rows: Any, n_head: int) -> Any:
+    """Rows (out, r) back from llama.cpp's rotary layout: the inverse of LlamaModel.permute."""
+    return rows.reshape(n_head, rows.shape[0] // n_head // 2, 2, *rows.shape[1:]).swapaxes(1, 2).reshape(rows.shape)

@@ -51,3 +51,19 @@ def test_env_factory_spec_must_be_module_colon_function():
         train.load_factory("localnav_ros.training")
     with pytest.raises(TrainingError, match="cannot be imported"):
         train.load_factory("localnav_ros.training:no_such_factory")
+
+
+@pytest.mark.slow
+def test_import_adapter_gives_the_shipped_student_as_a_peft_folder(tmp_path, capsys):
+    """The embedded SFT adapter GGUF back to peft: every linear layer of the 30 blocks, rank 16."""
+    import json
+
+    from safetensors import safe_open
+
+    assert train.run(parse(["import-adapter", "--out", str(tmp_path / "sft")])) == 0
+    assert f"adapter: {tmp_path / 'sft'}" in capsys.readouterr().out
+    config = json.loads((tmp_path / "sft" / "adapter_config.json").read_text())
+    assert (config["r"], config["lora_alpha"]) == (16, 16.0)
+    assert sorted(config["target_modules"]) == ["down_proj", "gate_proj", "k_proj", "o_proj", "q_proj", "up_proj", "v_proj"]
+    with safe_open(str(tmp_path / "sft" / "adapter_model.safetensors"), "pt") as f:
+        assert len(list(f.keys())) == 30 * 7 * 2

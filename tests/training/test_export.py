@@ -18,6 +18,7 @@ from localnav_ros.training import (
     default_cache_dir,
     ensure_converter,
     export_stage,
+    import_lora_gguf,
     load_gguf,
     measure_quantizations,
     quantize_gguf,
@@ -77,6 +78,39 @@ def test_adapter_gguf_on_the_base_gguf_matches_the_merged_model(exported, tmp_pa
     plain = export_stage(converter, root / "base", [], tmp_path).model_gguf
     logits = llama_cpp_logits(plain, tokens, lora_path=result.adapter_gguf)
     assert np.abs(logits - merged_logits).max() < 0.1 * np.abs(merged_logits - base_logits).max()
+
+
+def test_an_adapter_gguf_imports_back_to_the_peft_adapter_it_was_exported_from(exported, tmp_path):
+    """GGUF -> peft undoes the export: the same LoRA matrices (q and k rows out of llama.cpp's
+    rotary order; the tiny llama's 2 key-value heads against 4 query heads tell k's count from
+    q's) and so the merged model's logits."""
+    import torch
+    from peft import PeftModel
+    from safetensors.torch import load_file
+    from transformers import LlamaForCausalLM
+
+    root, result, tokens, merged_logits, base_logits = exported
+    imported = import_lora_gguf(result.adapter_gguf, root / "base", tmp_path / "imported")
+    original = load_file(root / "adapter" / "adapter_model.safetensors")
+    back = load_file(imported / "adapter_model.safetensors")
+    assert sorted(back) == sorted(original)
+    for key, value in original.items():
+        torch.testing.assert_close(back[key], value, rtol=1e-3, atol=1e-4)  # F16 in the GGUF
+    model = PeftModel.from_pretrained(LlamaForCausalLM.from_pretrained(root / "base"), str(imported))
+    with torch.no_grad():
+        logits = model(input_ids=torch.tensor([tokens])).logits[0].numpy()
+    assert np.abs(logits - merged_logits).max() < 0.01 * np.abs(merged_logits - base_logits).max()
+
+
+def test_only_a_llama_adapter_gguf_is_imported(exported, tmp_path):
+    root, result, _, _, _ = exported
+    with pytest.raises(TrainingError, match="no adapter.lora.alpha"):
+        import_lora_gguf(result.model_gguf, root / "base", tmp_path / "x")
+    qwen = tmp_path / "qwen"
+    qwen.mkdir()
+    (qwen / "config.json").write_text('{"architectures": ["Qwen2ForCausalLM"]}')
+    with pytest.raises(TrainingError, match="only llama-family"):
+        import_lora_gguf(result.adapter_gguf, qwen, tmp_path / "y")
 
 
 def test_every_quantization_loads_and_generates(exported, tmp_path):
