@@ -178,11 +178,8 @@ def _remembered_on_ray(config: SafetyConfig, points_xy_m: np.ndarray, left_per_m
     """Per image column: a remembered point lies within RAY_TOLERANCE_M of the column's ray, no
     farther ahead of the camera than the sensor's minimum range (plus the tolerance)."""
     ahead = points_xy_m[:, 0] - config.camera_forward_offset_m
-    near = points_xy_m[(ahead > 0.0) & (ahead <= config.sensor_min_depth_m + RAY_TOLERANCE_M)]
-    if not len(near):
-        return np.zeros(left_per_m.shape, dtype=bool)
-    ahead = near[:, 0] - config.camera_forward_offset_m
-    off_ray = np.abs(near[None, :, 1] - ahead[None, :] * left_per_m[:, None])
+    near = (ahead > 0.0) & (ahead <= config.sensor_min_depth_m + RAY_TOLERANCE_M)
+    off_ray = np.abs(points_xy_m[near, 1][None, :] - ahead[near][None, :] * left_per_m[:, None])
     return (off_ray <= RAY_TOLERANCE_M).any(axis=1)
 
 
