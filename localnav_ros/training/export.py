@@ -9,6 +9,7 @@ decider ships a student without shipping a whole model.
 
 from __future__ import annotations
 
+import json
 import logging
 from pathlib import Path
 from typing import Any
@@ -94,8 +95,6 @@ def import_lora_gguf(adapter_gguf: Path, base_dir: Path, out_dir: Path) -> Path:
     Raises:
         TrainingError: when the base is not a llama, or the GGUF is not a LoRA adapter for it.
     """
-    import json
-
     import gguf
     import numpy as np
     import torch
@@ -126,8 +125,8 @@ def import_lora_gguf(adapter_gguf: Path, base_dir: Path, out_dir: Path) -> Path:
         leaf = module.rsplit(".", 1)[-1]
         if leaf in heads:
             lora_b = _unpermute_rows(lora_b, int(heads[leaf]))
-        state[f"base_model.model.{module}.lora_A.weight"] = torch.from_numpy(tensors.pop(f"{name}.lora_a").copy())
-        state[f"base_model.model.{module}.lora_B.weight"] = torch.from_numpy(np.ascontiguousarray(lora_b))
+        state[f"base_model.model.{module}.lora_A.weight"] = torch.tensor(tensors.pop(f"{name}.lora_a"))
+        state[f"base_model.model.{module}.lora_B.weight"] = torch.tensor(lora_b)
         modules.add(leaf)
     if not state or tensors:
         raise TrainingError(f"{adapter_gguf}: {len(tensors)} tensors match no module of {base_dir}; is it this base's adapter?")
