@@ -13,7 +13,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from localnav_ros.navigation.expert import Expert, ExpertConfig, GridLike
+from localnav_ros.navigation.expert import Expert, ExpertConfig, GridLike, pursuit_command
 from localnav_ros.navigation.sru_model import SruPlanner
 from localnav_ros.navigation.vae import preprocess_depth
 
@@ -31,8 +31,12 @@ class ImitationSource:
     """A CommandSource acting as expert (probability beta per step) or policy, recording labels."""
 
     def __init__(self, expert: ExpertConfig, grids: Sequence[GridLike], goal_xy: tuple[float, float],
-                 policy: SruPlanner | None, beta: float, seed: int) -> None:
+                 policy: SruPlanner | None, beta: float, seed: int, toward_waypoint: bool = False) -> None:
+        """toward_waypoint: label with a straight drive at the heading the state gives (the route's
+        waypoint) where it lies in a free line on the most inflated grid the robot is free on;
+        elsewhere (the route runs through something it has not seen) the expert's path to the goal."""
         self.expert = Expert(expert, grids, goal_xy)
+        self.toward_waypoint = toward_waypoint
         self.policy = policy
         self.beta = 1.0 if policy is None else beta
         self.rng = np.random.default_rng(seed)
@@ -48,7 +52,7 @@ class ImitationSource:
     def step(self, depth_m: np.ndarray, state: np.ndarray) -> np.ndarray:
         """Expert label recorded; the expert's or the policy's command returned."""
         xy, yaw = self._pose
-        label = self.expert.command((float(xy[0]), float(xy[1])), yaw)
+        label = self._label((float(xy[0]), float(xy[1])), yaw, np.asarray(state, float))
         self._depth.append(preprocess_depth(depth_m))
         self._states.append(np.asarray(state, np.float32))
         self._labels.append(label)
@@ -57,6 +61,16 @@ class ImitationSource:
         if proposal is None or self.rng.random() < self.beta:
             return np.asarray(label, np.float32)
         return proposal
+
+    def _label(self, xy: tuple[float, float], yaw: float, state: np.ndarray) -> tuple[float, float, float]:
+        if self.toward_waypoint:
+            ahead = state[12:14] * np.expm1(state[15])
+            c, s = np.cos(yaw), np.sin(yaw)
+            waypoint = (xy[0] + c * ahead[0] - s * ahead[1], xy[1] + s * ahead[0] + c * ahead[1])
+            grid = next((g for g, _ in self.expert.fields if g.is_free(xy)), self.expert.fields[-1][0])
+            if grid.line_of_sight(xy, waypoint):
+                return pursuit_command(self.expert.config, np.asarray(waypoint), np.asarray(xy), yaw)
+        return self.expert.command(xy, yaw)
 
     def reset(self) -> None:
         """New goal: the policy forgets."""

@@ -40,10 +40,10 @@ _PROPRIO_MASK[9:12] = 1.0
 class TrainConfig:
     """Everything a training run depends on; stored inside the checkpoint."""
 
-    # Seed 0 is the best of seeds 0-3 on 60 validation episodes (success 0.77, 0.67, 0.58, 0.55
-    # with the node's safety layer and recovery; 0.66, 0.68, 0.61, 0.67 on the 100 benchmark
-    # episodes): the recipe's result depends on the seed by more than most recipe changes.
-    seed: int = 0
+    # The recipe's result depends on the seed by more than most recipe changes (seeds 0-3 of an
+    # earlier recipe: 0.77, 0.67, 0.58, 0.55 on 60 validation episodes). With waypoint labels,
+    # seed 1 is the better of seeds 0-1 on 400 validation episodes (87.5% against 87.2%).
+    seed: int = 1
     train_home_seeds: tuple[int, ...] = tuple(range(1000, 1020))
     episodes_per_home: int = 5
     dagger_betas: tuple[float, ...] = (1.0, 0.5, 0.2, 0.0)
@@ -69,9 +69,12 @@ class TrainConfig:
     # The controller's recovery in the training rollouts; 0 turns it off, because while it runs
     # the policy is not asked, so its stuck states would go unlabelled and uncorrected.
     rollout_recovery_window_s: float = 0.0
-    # The controller's route in the training rollouts; 0 turns it off, so the policy learns (and
-    # the shipped weights were trained) with the goal itself in its state.
-    rollout_route_lookahead_m: float = 0.0
+    # The controller's route in the training rollouts (0 turns it off: the goal itself in the
+    # state), and labels toward its waypoint: the policy is then taught to follow the route as
+    # the node uses it, not to turn for a door it cannot see (ImitationSource's toward_waypoint).
+    # Both on: 87.5% success on 400 validation episodes, 84.5% with the goal and goal labels.
+    rollout_route_lookahead_m: float = 1.5
+    waypoint_labels: bool = True
     policy: SruPolicyConfig = field(default_factory=lambda: SruPolicyConfig(encoder_width=16))
     expert: ExpertConfig = field(default_factory=ExpertConfig)
 
@@ -104,7 +107,7 @@ def collect(worlds: list[SimWorld], config: TrainConfig, rollout: RolloutConfig,
         episode_seed = config.seed * 1_000_003 + round_index * 10_007 + w
         for e, episode in enumerate(sample_episodes(world, config.episodes_per_home, episode_seed)):
             source = ImitationSource(config.expert, (*world.planning_grids, world.navgrid), episode.goal_xy, planner, beta,
-                                     seed=episode_seed * 101 + e)
+                                     seed=episode_seed * 101 + e, toward_waypoint=config.waypoint_labels)
             result = run_episode(world, episode, source, rollout, pose_listener=source.observe_pose)
             trajectory = source.trajectory()
             if len(trajectory.states):
