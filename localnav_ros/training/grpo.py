@@ -41,6 +41,8 @@ __all__ = [
 
 logger = logging.getLogger(__name__)
 
+ANSWER_END = "</ACTION>"  # where the decider's grammar (decider.grammar) ends every answer
+
 
 @dataclass(frozen=True)
 class Completion:
@@ -166,15 +168,27 @@ def sample_group(model: Any, tokenizer: Any, ids: Any, config: GrpoConfig, seed:
     generated = output[:, ids.shape[1]:]
     completions = []
     for row in generated:
-        n_tokens = completion_length(row, tokenizer.eos_token_id)
+        n_tokens = completion_length(tokenizer, row)
         completions.append(Completion(tokenizer.decode(row[:n_tokens], skip_special_tokens=True), n_tokens))
     return generated, completions
 
 
-def completion_length(row: Any, eos_id: int) -> int:
-    """Tokens up to and including the first EOS (all of them without one)."""
-    hits = (row == eos_id).nonzero()
-    return int(hits[0, 0]) + 1 if len(hits) else int(row.shape[0])
+def completion_length(tokenizer: Any, row: Any) -> int:
+    """Tokens of a sampled answer as the decider would take it: up to and including the first
+    EOS, or the first ANSWER_END and an EOS right after it; all of them without either.
+
+    The decider's grammar stops every answer at ANSWER_END, but sampling here is free, so a
+    policy can run on past it. Counting (and training) those tokens would reward text the
+    robot never generates: with a learning rate of 3e-4, whole groups then ran to
+    max_new_tokens within 4 steps.
+    """
+    ids = row.tolist()
+    for k, token in enumerate(ids, start=1):
+        if token == tokenizer.eos_token_id:
+            return k
+        if ANSWER_END in tokenizer.decode(ids[:k], skip_special_tokens=True):
+            return k + 1 if k < len(ids) and ids[k] == tokenizer.eos_token_id else k
+    return len(ids)
 
 
 def token_logprobs(model: Any, ids: Any, generated: Any) -> Any:

@@ -96,3 +96,25 @@ def test_a_policy_without_trainable_parameters_is_refused(tiny_model, tiny_token
             GrpoConfig(steps=1), tiny_model, tiny_tokenizer, lambda seed: LineWorld(),
             outcome_scorer(RewardConfig()), tmp_path,
         )
+
+
+def test_a_sampled_answer_ends_where_the_deciders_grammar_ends_it(tiny_tokenizer):
+    import torch
+
+    from localnav_ros.training.grpo import completion_length
+
+    eos = tiny_tokenizer.eos_token_id
+
+    def row(text: str, *tail: int) -> torch.Tensor:
+        return torch.tensor(tiny_tokenizer(text, add_special_tokens=False)["input_ids"] + list(tail))
+
+    answer = "<ACTION>done()</ACTION>"
+    stopped = row(answer, eos, eos)
+    assert completion_length(tiny_tokenizer, stopped) == len(stopped) - 1  # the answer and its EOS
+    ran_on = row(answer + " the goal is at 5 and")
+    n = completion_length(tiny_tokenizer, ran_on)
+    assert n < len(ran_on) and tiny_tokenizer.decode(ran_on[:n]).endswith("</ACTION>")
+    cut = row("<ACTION>navig")
+    assert completion_length(tiny_tokenizer, cut) == len(cut)  # cut off by max_new_tokens
+    early = row("<HISTORY>", eos)
+    assert completion_length(tiny_tokenizer, torch.cat([early, row(answer)])) == len(early)
