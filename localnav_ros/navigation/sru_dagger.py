@@ -63,6 +63,8 @@ class ImitationSource:
         return proposal
 
     def _label(self, xy: tuple[float, float], yaw: float, state: np.ndarray) -> tuple[float, float, float]:
+        """The expert's command; the waypoint is read back from the state's heading (unit
+        vector [12:15] and log distance [15], body frame)."""
         if self.toward_waypoint:
             ahead = state[12:14] * np.expm1(state[15])
             c, s = np.cos(yaw), np.sin(yaw)
