@@ -15,6 +15,7 @@ import numpy as np
 
 from localnav_ros.navigation.expert import Expert, ExpertConfig, GridLike, pursuit_command
 from localnav_ros.navigation.sru_model import SruPlanner
+from localnav_ros.navigation.sru_state import goal_from_state
 from localnav_ros.navigation.vae import preprocess_depth
 
 
@@ -52,7 +53,7 @@ class ImitationSource:
     def step(self, depth_m: np.ndarray, state: np.ndarray) -> np.ndarray:
         """Expert label recorded; the expert's or the policy's command returned."""
         xy, yaw = self._pose
-        label = self._label((float(xy[0]), float(xy[1])), yaw, np.asarray(state, float))
+        label = self._label((float(xy[0]), float(xy[1])), yaw, state)
         self._depth.append(preprocess_depth(depth_m))
         self._states.append(np.asarray(state, np.float32))
         self._labels.append(label)
@@ -63,10 +64,9 @@ class ImitationSource:
         return proposal
 
     def _label(self, xy: tuple[float, float], yaw: float, state: np.ndarray) -> tuple[float, float, float]:
-        """The expert's command; the waypoint is read back from the state's heading (unit
-        vector [12:15] and log distance [15], body frame)."""
+        """The expert's command; the waypoint is the heading the state holds."""
         if self.toward_waypoint:
-            ahead = state[12:14] * np.expm1(state[15])
+            ahead = goal_from_state(state)
             c, s = np.cos(yaw), np.sin(yaw)
             waypoint = (xy[0] + c * ahead[0] - s * ahead[1], xy[1] + s * ahead[0] + c * ahead[1])
             grid = next((g for g, _ in self.expert.fields if g.is_free(xy)), self.expert.fields[-1][0])

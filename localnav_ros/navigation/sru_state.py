@@ -39,3 +39,9 @@ def planner_state(T_odom_body: np.ndarray, lin_vel_body_mps: np.ndarray, ang_vel
     direction = goal / distance_m if distance_m > 1e-6 else np.zeros(3)
     return np.concatenate([values[0], values[1], gravity_body, values[2], direction,
                            [np.log(distance_m + 1.0)]]).astype(np.float32)
+
+
+def goal_from_state(state: np.ndarray) -> np.ndarray:
+    """Planar goal offset (2,) in the body frame, metres, read back from a state vector (the
+    inverse of planner_state's goal entries)."""
+    return np.asarray(state[12:14], float) * np.expm1(float(state[15]))
