@@ -41,13 +41,17 @@ class TrainConfig:
     """Everything a training run depends on; stored inside the checkpoint."""
 
     # The recipe's result depends on the seed by more than most recipe changes (seeds 0-3 of an
-    # earlier recipe: 0.77, 0.67, 0.58, 0.55 on 60 validation episodes). With waypoint labels,
-    # seed 1 is the better of seeds 0-1 on 400 validation episodes (87.5% against 87.2%).
+    # earlier recipe: 0.77, 0.67, 0.58, 0.55 on 60 validation episodes). With waypoint labels and
+    # 100-step rollouts, seed 1 was the better of seeds 0-1 on 400 validation episodes (87.5%
+    # against 87.2%); the recipe since has been trained with seed 1 only.
     seed: int = 1
     train_home_seeds: tuple[int, ...] = tuple(range(1000, 1020))
     episodes_per_home: int = 5
     dagger_betas: tuple[float, ...] = (1.0, 0.5, 0.2, 0.0)
-    max_steps: int = 100
+    # Training rollouts as long as the benchmark's episodes. At 100 steps (20 s) the states of a
+    # long detour were never labelled, and the planner's failures are timeouts after detours:
+    # 150 raised 400 validation episodes from 87.5% to 90.2% success.
+    max_steps: int = RolloutConfig.max_steps
     vae_epochs: int = 12
     vae_batch: int = 128
     vae_lr: float = 1e-3
