@@ -49,7 +49,7 @@ class TrainConfig:
     episodes_per_home: int = 5
     dagger_betas: tuple[float, ...] = (1.0, 0.5, 0.2, 0.0)
     # Training rollouts as long as the benchmark's episodes. At 100 steps (20 s) the states of a
-    # long detour were never labelled, and the planner's failures are timeouts after detours:
+    # long detour were never labelled, and the planner's failures were timeouts, most after detours:
     # 150 raised 400 validation episodes from 87.5% to 90.2% success.
     max_steps: int = RolloutConfig.max_steps
     vae_epochs: int = 12
