@@ -124,7 +124,7 @@ def load_factory(spec: str) -> Any:
     """
     module_name, _, attribute = spec.partition(":")
     if not module_name or not attribute:
-        raise TrainingError(f"--env {spec!r} must be MODULE:FUNCTION, e.g. localnav_ros.sim.branching:new_episode")
+        raise TrainingError(f"--env {spec!r} must be MODULE:FUNCTION, e.g. localnav_ros.training.sim_env:new_episode")
     try:
         return getattr(importlib.import_module(module_name), attribute)
     except (ImportError, AttributeError) as error:
