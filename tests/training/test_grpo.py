@@ -118,3 +118,35 @@ def test_a_sampled_answer_ends_where_the_deciders_grammar_ends_it(tiny_tokenizer
     assert completion_length(tiny_tokenizer, cut) == len(cut)  # cut off by max_new_tokens
     early = row("<HISTORY>", eos)
     assert completion_length(tiny_tokenizer, torch.cat([early, row(answer)])) == len(early)
+
+
+def test_an_update_climbs_the_advantage_weighted_likelihood(tiny_model, tiny_tokenizer):
+    """The loss's sign: a small step raises sum_i A_i * mean_t log p(o_i) (first order; the KL
+    term's gradient is 0 at the reference), the best completion gains and the worst loses.
+    A flipped sign fails here, where the run-level test above only sees the parameters move."""
+    import torch
+
+    from localnav_ros.training.grpo import group_loss, prompt_ids, sample_group, token_logprobs
+
+    config = GrpoConfig(max_new_tokens=6, seed=3)
+    policy = build_policy(tiny_model, config)
+    ids = prompt_ids(tiny_tokenizer, LineWorld().prompt())
+    generated, completions = sample_group(policy, tiny_tokenizer, ids, config, seed=11)
+    lengths = [c.n_tokens for c in completions]
+    advantages = group_advantages([1.0, 0.0, -1.0, 0.5])
+
+    def mean_logps() -> list[float]:
+        with torch.no_grad():
+            logp = token_logprobs(policy, ids, generated)
+        return [float(logp[i, :n].mean()) for i, n in enumerate(lengths)]
+
+    before = mean_logps()
+    loss, _ = group_loss(policy, ids, generated, lengths, advantages, beta=0.04)
+    loss.backward()
+    with torch.no_grad():
+        for parameter in policy.parameters():
+            if parameter.grad is not None:
+                parameter -= 1e-3 * parameter.grad
+    moved = [after - b for after, b in zip(mean_logps(), before)]
+    assert sum(a * m for a, m in zip(advantages, moved)) > 0
+    assert moved[0] > 0 > moved[2]  # advantages +1.18 and -1.52, the group's extremes
