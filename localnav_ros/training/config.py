@@ -111,7 +111,9 @@ class GrpoConfig:
     Attributes:
         base_model: As in SftConfig.
         sft_adapter: Optional SFT adapter folder merged into the base before RL ("" = none).
-        lora: The RL adapter's shape.
+        lora: The RL adapter's shape. Its dropout is 0: the loss takes the sampling policy's
+            log-probabilities as its own (one update per group, importance ratio 1), which a
+            dropout mask in the training forward would break.
         group_size: Completions sampled per decision state (N).
         kl_beta: Weight of the per-token KL to the reference policy.
         temperature: Rollout sampling temperature.
@@ -129,7 +131,7 @@ class GrpoConfig:
 
     base_model: str = EMBEDDED_MODEL
     sft_adapter: str = ""
-    lora: LoraSettings = field(default_factory=lambda: LoraSettings(rank=16, alpha=32))
+    lora: LoraSettings = field(default_factory=lambda: LoraSettings(rank=16, alpha=32, dropout=0.0))
     group_size: int = 4
     kl_beta: float = 0.04
     temperature: float = 1.0

@@ -150,3 +150,34 @@ def test_an_update_climbs_the_advantage_weighted_likelihood(tiny_model, tiny_tok
     moved = [after - b for after, b in zip(mean_logps(), before)]
     assert sum(a * m for a, m in zip(advantages, moved)) > 0
     assert moved[0] > 0 > moved[2]  # advantages +1.18 and -1.52, the group's extremes
+
+
+def test_the_shared_prompt_gives_each_completion_its_own_forwards_log_probs_and_gradient(tiny_model, tiny_tokenizer):
+    """token_logprobs runs the prompt once for the whole group; each completion must still get
+    the log-probabilities, and the loss the gradient, of prompt + completion run on their own."""
+    import torch
+
+    from localnav_ros.training.grpo import prompt_ids, sample_group, token_logprobs
+
+    config = GrpoConfig(max_new_tokens=6, seed=3)
+    policy = build_policy(tiny_model, config)
+    with torch.no_grad():  # LoRA B starts at 0; make the adapter's gradient path non-trivial
+        for name, parameter in policy.named_parameters():
+            if "lora_B" in name:
+                parameter.normal_(std=0.1)
+    ids = prompt_ids(tiny_tokenizer, LineWorld().prompt())
+    generated, _ = sample_group(policy, tiny_tokenizer, ids, config, seed=11)
+    trainable = [p for p in policy.parameters() if p.requires_grad]
+
+    def gradient(loss):
+        return torch.cat([g.flatten() for g in torch.autograd.grad(loss, trainable)])
+
+    shared = token_logprobs(policy, ids, generated)
+    own = []
+    for row in generated:
+        logits = policy(input_ids=torch.cat([ids[0], row]).unsqueeze(0)).logits[0, ids.shape[1] - 1 : -1]
+        own.append(torch.log_softmax(logits, dim=-1).gather(-1, row.unsqueeze(-1)).squeeze(-1))
+    own = torch.stack(own)
+    assert torch.allclose(shared, own, atol=1e-5)
+    weights = torch.tensor([[1.0], [-2.0], [0.5], [3.0]])
+    assert torch.allclose(gradient((shared * weights).sum()), gradient((own * weights).sum()), atol=1e-5)
