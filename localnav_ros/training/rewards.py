@@ -7,7 +7,12 @@ R = w_done * R_done + w_nav * R_nav + w_exp * R_exp + w_brevity * R_brevity, wit
   R_exp     when the goal was not yet in the graph: `found_bonus` if the action brings it in,
             else new scene-graph nodes / `exp_norm_nodes` clipped to [0, 1];
   R_brevity 1 for a response of at most `target_tokens`, falling linearly to -1 at
-            `max_tokens` and staying there (the term that teaches the short answers).
+            `max_tokens` and staying there (the term that teaches the short answers); -1
+            for an answer that does not parse into an allowed action, whatever its length.
+            The deployed decider's grammar never lets such an answer out, and without this
+            a short broken answer outscores a long valid one whose action gains little:
+            GRPO on the brevity term alone taught the SFT student to stop after
+            </HISTORY> (16 tokens, no action) within 20 steps (session 24).
 The nav and exp terms are exclusive by design: a known goal is to be approached, an unknown
 one searched for; rewarding new nodes while the goal is in view would pay for wandering.
 """
@@ -77,6 +82,7 @@ class StepOutcome:
         distance_after_m: Path distance to the goal after the action, in metres.
         new_nodes: Scene-graph nodes (objects, rooms, places) the action added.
         response_tokens: Length of the model's response, in tokens.
+        valid_answer: The response parsed into an allowed action (decider.parse_answer).
     """
 
     episode_state: str
@@ -86,6 +92,7 @@ class StepOutcome:
     distance_after_m: float
     new_nodes: int
     response_tokens: int
+    valid_answer: bool = True
 
     def __post_init__(self) -> None:
         if self.episode_state not in EPISODE_STATES:
@@ -130,8 +137,10 @@ def exploration_reward(
     return max(0.0, min(1.0, new_nodes / config.exp_norm_nodes))
 
 
-def brevity_reward(response_tokens: int, config: RewardConfig) -> float:
-    """R_brevity: 1 up to target_tokens, linear to -1 at max_tokens, -1 beyond."""
+def brevity_reward(response_tokens: int, config: RewardConfig, valid_answer: bool = True) -> float:
+    """R_brevity: 1 up to target_tokens, linear to -1 at max_tokens, -1 beyond or for an invalid answer."""
+    if not valid_answer:
+        return -1.0
     if response_tokens <= config.target_tokens:
         return 1.0
     if response_tokens >= config.max_tokens:
@@ -145,6 +154,6 @@ def score_outcome(outcome: StepOutcome, config: RewardConfig) -> RewardComponent
     done = done_reward(outcome.episode_state)
     nav = navigation_reward(outcome.goal_in_graph_before, outcome.distance_before_m, outcome.distance_after_m)
     exp = exploration_reward(outcome.goal_in_graph_before, outcome.goal_in_graph_after, outcome.new_nodes, config)
-    brevity = brevity_reward(outcome.response_tokens, config)
+    brevity = brevity_reward(outcome.response_tokens, config, outcome.valid_answer)
     total = config.w_done * done + config.w_nav * nav + config.w_exp * exp + config.w_brevity * brevity
     return RewardComponents(done=done, nav=nav, exp=exp, brevity=brevity, total=total)

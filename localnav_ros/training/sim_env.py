@@ -131,6 +131,7 @@ class SimEpisodeEnv:
             distance_after_m=distance_to_goal_m(self.home, self.episode, self.run.sim.pose),
             new_nodes=max(0, _node_count(after) - _node_count(before)),
             response_tokens=completion.n_tokens,
+            valid_answer=result.valid,
         )
 
     def state(self) -> str:

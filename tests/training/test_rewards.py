@@ -65,6 +65,18 @@ def test_brevity_term_is_one_to_target_then_linear_to_minus_one_at_max(tokens, e
     assert brevity_reward(tokens, CONFIG) == pytest.approx(expected)
 
 
+@pytest.mark.parametrize("tokens", [0, 16, 32, 144, 256])
+def test_an_answer_without_an_allowed_action_earns_the_worst_brevity_whatever_its_length(tokens):
+    assert brevity_reward(tokens, CONFIG, valid_answer=False) == -1.0
+
+
+def test_a_short_broken_answer_scores_below_a_long_valid_one_that_changed_nothing():
+    broken = score_outcome(StepOutcome("running", False, False, 5.0, 5.0, 0, 16, valid_answer=False), CONFIG)
+    valid = score_outcome(StepOutcome("running", False, False, 5.0, 5.0, 0, 128), CONFIG)
+    assert broken.total == pytest.approx(0.25 * -1.0)
+    assert broken.total < valid.total
+
+
 def test_total_weighs_the_terms_two_one_one_quarter():
     success = StepOutcome("success", True, True, 2.0, 0.0, 3, 32)
     components = score_outcome(success, CONFIG)

@@ -43,8 +43,10 @@ def test_a_fork_runs_apart_from_its_parent():
     assert not env.finished() and env.prompt() == prompt and env.run.results == []
     garbled = env.fork().execute(Completion("no action here", 3))
     assert garbled.episode_state == "running" and not garbled.goal_in_graph_after  # an invalid answer is asked again
+    assert not garbled.valid_answer and stopped.valid_answer
     explored = env.execute(teacher_answer(env))
     assert explored.episode_state == "running" and explored.new_nodes > 0 and env.prompt() != prompt
+    assert explored.valid_answer
 
 
 def test_a_late_episode_hands_over_where_the_teacher_would_stop():
@@ -69,6 +71,6 @@ def test_one_grpo_step_in_the_simulator(tiny_model, tiny_tokenizer, tmp_path):
     result = run_grpo(config, policy, tiny_tokenizer, new_episode, outcome_scorer(RewardConfig()), tmp_path / "rl")
     stat = result.stats[0]
     # a tiny random model never writes an action: every completion is invalid, the episode runs on,
-    # and only the brevity term (8 tokens <= the 32-token target) is earned: 0.25 * 1
-    assert stat.mean_reward == pytest.approx(0.25) and stat.mean_tokens <= 8
+    # and an invalid answer earns the worst brevity term however short it is: 0.25 * -1
+    assert stat.mean_reward == pytest.approx(-0.25) and stat.mean_tokens <= 8
     assert (result.adapter_dir / "adapter_config.json").is_file()
