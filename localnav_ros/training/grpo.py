@@ -153,11 +153,10 @@ def prompt_cache(model: Any, ids: Any, copies: int) -> Any:
 
     The N completions of a group share one prompt of 500-900 tokens and add 60-130 each, so
     running the prompt once instead of N times removes most of a step's compute and the
-    language-model head's logits over N copies of the prompt. On the embedded model (one core
-    each, two runs side by side, session 24) a step fell from 67 s to 29 s and the process
-    from 10.6 to 4.2 GB, with the same samples, rewards, KL and loss. The last token is left
-    out so that every caller still feeds one token whose logits predict the first generated
-    one. Under autograd the gradient of all copies flows back into the one prompt forward, as
+    language-model head's logits over N copies of the prompt: a group 2.09x as fast on the
+    embedded model (scripts/bench_grpo.py), a process 4.2 GB instead of 10.6 (session 24), with
+    the same samples, rewards, KL and loss. The last token is left out so that every caller
+    still feeds one token whose logits predict the first generated one. Under autograd the gradient of all copies flows back into the one prompt forward, as
     it would into N separate ones.
     """
     cache = model(input_ids=ids[:, :-1], use_cache=True).cache
