@@ -5,3 +5,13 @@
 navigator:
   ros__parameters:
     max_queries: 4
+# Threads, batch and the CPU path pinned (with the Makefile's portable llama.cpp build): the
+# expected files record them with the build's fingerprint, and a machine with the same fingerprint
+# must match exactly. A GPU or flash attention would draw other tokens.
+vlm_decider:
+  ros__parameters:
+    llama_cpp:
+      n_threads: 2
+      n_batch: 512
+      n_gpu_layers: 0
+      flash_attn: false

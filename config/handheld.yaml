@@ -37,6 +37,8 @@ vlm_decider:
       lora_path: embedded                  # the SFT adapter shipped for it (none on another model); "" = untrained
       mmproj_path: ""
       n_ctx: 4096
+      n_gpu_layers: -1                     # all layers on the Orin's GPU (the Jetson image's llama.cpp has CUDA); 0 = CPU
+      flash_attn: true                     # less KV-cache memory and time on the GPU; changes the tokens vs. a CPU run
 navigator:
   ros__parameters:
     mode: handheld                         # publish operator pose commands besides point goals

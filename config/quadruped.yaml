@@ -1,6 +1,8 @@
 # Unitree A2-W with a ZED2i on its front mount (launch/quadruped.launch.py): the handheld graph plus
-# the SRU point-goal planner and the sport-API bridge. The planner moves nothing until
-# /localnav/enable (std_msgs/Bool) is true: the operator's deadman.
+# the SRU point-goal planner and the sport-API bridge. The planner moves the robot only while
+# /localnav/enable (std_msgs/Bool) is true and re-sent at least every enable_timeout_s: the
+# operator's deadman, hold to move. Every safety and motion value is range-checked at start-up:
+# one out of range stops the node with its name and the range to set it in.
 segmenter:
   ros__parameters:
     model_path: /models/segmenter
@@ -27,6 +29,9 @@ vlm_decider:
       temperature: 0.7                     # paper
       top_p: 0.8                           # paper
       top_k: 20                            # paper
+    llama_cpp:
+      n_gpu_layers: -1                     # all layers on the Orin's GPU (the Jetson image's llama.cpp has CUDA); 0 = CPU
+      flash_attn: true                     # less KV-cache memory and time on the GPU; changes the tokens vs. a CPU run
 navigator:
   ros__parameters:
     mode: robot
@@ -49,7 +54,9 @@ sru_planner:
     route_range_m: 4.0                     # depth points farther than this stay off the route's map
     robot_half_width_m: 0.2
     stop_distance_m: 0.4
-    require_enable: true
+    require_enable: true                   # no motion without the deadman /localnav/enable
+    enable_timeout_s: 0.5                  # hold to move: an enable older than this stops the base at the next tick
+    enable_latching: false                 # true: the last enable holds for ever (a switch); opt-in, not for a robot near people
     base_frame: base_link
     odom_frame: odom
 a2_bridge:

@@ -25,3 +25,6 @@ vlm_decider:
 navigator:
   ros__parameters:
     mode: handheld                         # most recordings are walked with the handheld rig
+sru_planner:                               # with_planner:=true on a bag of the A2-W
+  ros__parameters:
+    camera_forward_offset_m: 0.30          # the front mount of config/quadruped.yaml (mount_x_m)

@@ -25,3 +25,6 @@ vlm_decider:
 navigator:
   ros__parameters:
     mode: robot
+sru_planner:                               # low-level quadruped runs (localnav_ros/sim/agents.py QuadrupedConfig)
+  ros__parameters:
+    camera_forward_offset_m: 0.3           # the simulated camera sits 0.3 m ahead of the base's centre

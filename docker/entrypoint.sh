@@ -12,6 +12,7 @@ ROS_DISTRO="${ROS_DISTRO:-jazzy}"
 LOCALNAV_ROOT="${LOCALNAV_ROOT:-/opt/localnav_ros}"
 LOCALNAV_WS="${LOCALNAV_WS:-/opt/localnav_ws}"
 LOCALNAV_VENV="${LOCALNAV_VENV:-/opt/localnav_venv}"
+ZED_WS="${ZED_WS:-/opt/zed_ws}"   # the ZED wrapper workspace of Dockerfile.zed, where present
 
 # ros:jazzy installs /opt/ros/jazzy/setup.bash; jetson-containers' source builds /opt/ros/jazzy/install/setup.bash.
 ros_setup=""
@@ -28,9 +29,9 @@ source "${ros_setup}"
 source "${LOCALNAV_WS}/install/setup.bash"
 # shellcheck disable=SC1091
 source "${LOCALNAV_VENV}/bin/activate"
-if [ -f /opt/zed_ws/install/setup.bash ]; then
+if [ -f "${ZED_WS}/install/setup.bash" ]; then
     # shellcheck disable=SC1091
-    source /opt/zed_ws/install/setup.bash
+    source "${ZED_WS}/install/setup.bash"
 fi
 set -e
 

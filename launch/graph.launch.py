@@ -1,9 +1,9 @@
 """Our node graph on real ROS 2, included by the handheld, quadruped, replay and hydra launch files.
 
-Starts the LocalNav nodes as the console-script executables the project installs
-(`localnav-<node>`, see docs/DEPLOYMENT.md): launch_ros' Node with no package looks the
-executable up on PATH, which is where pip puts a (non-colcon) Python package's scripts, and still
-passes name, parameter files, overrides and remappings as `--ros-args`. Each node reads the
+Starts the LocalNav nodes as the executables of the localnav_ros package, one per node and
+named like it (`ros2 run localnav_ros navigator` runs the same one; see docs/DEPLOYMENT.md):
+launch_ros finds them under the package's lib/localnav_ros, where `colcon build` installs them,
+and passes name, parameter files, overrides and remappings as `--ros-args`. Each node reads the
 platform file (`params_file`), then `extra_params_file` (e.g. the ZED wrapper v4 preset), then
 the overrides given as launch arguments; an empty argument leaves the files' value alone.
 """
@@ -13,13 +13,15 @@ from __future__ import annotations
 import os
 from pathlib import Path
 
-from launch import LaunchContext, LaunchDescription
 from launch.actions import DeclareLaunchArgument, OpaqueFunction
 from launch.substitutions import LaunchConfiguration
 from launch_ros.actions import Node
 
+from launch import LaunchContext, LaunchDescription
+
 ROOT = Path(os.environ.get("LOCALNAV_ROOT", Path(__file__).resolve().parents[1]))
 CONFIG = ROOT / "config"
+PACKAGE = "localnav_ros"
 
 ARGUMENTS = {
     "params_file": (str(CONFIG / "handheld.yaml"), "platform parameter file: config/<platform>.yaml"),
@@ -37,6 +39,15 @@ ARGUMENTS = {
     "openai_base_url": ("", "OpenAI-compatible endpoint for the openai backend, e.g. http://127.0.0.1:8080/v1"),
     "labelspace": ("", "Hydra label-space YAML shared by segmenter, builder, composer, navigator; '' keeps theirs"),
 }
+
+OPTIONAL = {
+    "with_builder": "scene_graph_builder",
+    "with_segmenter": "segmenter",
+    "with_planner": "sru_planner",
+    "with_bridge": "a2_bridge",
+    "with_republisher": "image_republisher",
+}
+"""Launch argument -> the node it starts when true."""
 
 # Launch argument -> the (node, parameter) pairs it overrides when not empty.
 OVERRIDES = {
@@ -66,24 +77,13 @@ def _nodes(context: LaunchContext) -> list[Node]:
         for node, parameter in targets if value else ():
             overrides.setdefault(node, {})[parameter] = value
 
-    def node(executable: str, name: str) -> Node:
-        return Node(executable=executable, name=name, output="screen", emulate_tty=True,
+    def node(name: str) -> Node:
+        """The node called name, run by the package's executable of the same name."""
+        return Node(package=PACKAGE, executable=name, name=name, output="screen", emulate_tty=True,
                     parameters=[*files, {"use_sim_time": use_sim_time, **overrides.get(name, {})}])
 
-    started = [
-        node("localnav-prompt-composer", "prompt_composer"),
-        node("localnav-vlm-decider", "vlm_decider"),
-        node("localnav-navigator", "navigator"),
-    ]
-    optional = [
-        ("with_builder", "localnav-scene-graph-builder", "scene_graph_builder"),
-        ("with_segmenter", "localnav-segmenter", "segmenter"),
-        ("with_planner", "localnav-sru-planner", "sru_planner"),
-        ("with_bridge", "localnav-a2-bridge", "a2_bridge"),
-        ("with_republisher", "localnav-image-republisher", "image_republisher"),
-    ]
-    started += [node(executable, name) for flag, executable, name in optional if _flag(context, flag)]
-    return started
+    always = ["prompt_composer", "vlm_decider", "navigator"]
+    return [node(name) for name in always] + [node(name) for flag, name in OPTIONAL.items() if _flag(context, flag)]
 
 
 def generate_launch_description() -> LaunchDescription:

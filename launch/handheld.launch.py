@@ -1,6 +1,6 @@
 """The handheld rig: ZED2i wrapper at 640x360 + our graph; the operator follows /localnav/pose_command.
 
-  ros2 launch /opt/localnav_ros/launch/handheld.launch.py segmenter_model:=/models/mask2former
+  ros2 launch localnav_ros handheld.launch.py segmenter_model:=/models/mask2former
 
 The ZED wrapper owns the whole tf tree here (map -> odom -> zed_camera_link -> optical frames);
 our nodes read its odometry topic. The operator's instructions (WALK_TO / TURN_TO /
@@ -13,13 +13,14 @@ from __future__ import annotations
 import os
 from pathlib import Path
 
-from launch import LaunchDescription
 from launch.actions import DeclareLaunchArgument, ExecuteProcess, IncludeLaunchDescription
 from launch.conditions import IfCondition
 from launch.launch_description_sources import PythonLaunchDescriptionSource
 from launch.substitutions import LaunchConfiguration, PathJoinSubstitution
 from launch_ros.actions import Node
 from launch_ros.substitutions import FindPackageShare
+
+from launch import LaunchDescription
 
 ROOT = Path(os.environ.get("LOCALNAV_ROOT", Path(__file__).resolve().parents[1]))
 CONFIG = ROOT / "config"

@@ -1,6 +1,6 @@
 """Real Hydra (MIT-SPARK) in place of our scene-graph builder, on the handheld rig.
 
-  ros2 launch /opt/localnav_ros/launch/hydra.launch.py hydra_launch:=/path/to/hydra.launch.yaml
+  ros2 launch localnav_ros hydra.launch.py hydra_launch:=/path/to/hydra.launch.yaml
 
 Hydra publishes hydra_msgs/DsgUpdate on /hydra/backend/dsg; a SetRemap scoped to the Hydra
 include renames it to /localnav/dsg, the topic our composer and navigator read, so neither
@@ -15,12 +15,13 @@ from __future__ import annotations
 import os
 from pathlib import Path
 
-from launch import LaunchDescription
 from launch.actions import DeclareLaunchArgument, GroupAction, IncludeLaunchDescription
 from launch.launch_description_sources import AnyLaunchDescriptionSource, PythonLaunchDescriptionSource
 from launch.substitutions import LaunchConfiguration, PathJoinSubstitution
 from launch_ros.actions import SetRemap
 from launch_ros.substitutions import FindPackageShare
+
+from launch import LaunchDescription
 
 ROOT = Path(os.environ.get("LOCALNAV_ROOT", Path(__file__).resolve().parents[1]))
 CONFIG = ROOT / "config"

@@ -1,7 +1,7 @@
 """Replay a recorded bag through our graph on ROS 2: `ros2 bag play --clock` drives use_sim_time.
 
-  ros2 launch /opt/localnav_ros/launch/replay.launch.py bag:=/bags/run1 \
-      extra_params_file:=/opt/localnav_ros/config/zed_v4_preset.yaml
+  ros2 launch localnav_ros replay.launch.py bag:=/bags/run1 \
+      extra_params_file:=$(ros2 pkg prefix localnav_ros)/share/localnav_ros/config/zed_v4_preset.yaml
 
 Every node runs on the bag's clock (use_sim_time:=true), so timers, freshness gates and the
 outputs' stamps follow the recording. Bags usually hold compressed images: the image
@@ -16,10 +16,11 @@ from __future__ import annotations
 import os
 from pathlib import Path
 
-from launch import LaunchDescription
 from launch.actions import DeclareLaunchArgument, ExecuteProcess, IncludeLaunchDescription
 from launch.launch_description_sources import PythonLaunchDescriptionSource
 from launch.substitutions import LaunchConfiguration
+
+from launch import LaunchDescription
 
 ROOT = Path(os.environ.get("LOCALNAV_ROOT", Path(__file__).resolve().parents[1]))
 CONFIG = ROOT / "config"

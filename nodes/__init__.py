@@ -1,1 +1,2 @@
-"""The node executables: one thin rclpy-shaped node per file (console scripts localnav-<node>)."""
+"""The node executables: one thin rclpy-shaped node per file, its console script named like it
+(`ros2 run localnav_ros <node>`)."""

@@ -42,8 +42,9 @@ class ImageRepublisherNode(Node):
             self.get_logger().warning(f"{topic}: dropped a frame that does not decode ({exc}); {self.dropped} so far")
 
 
-def main() -> None:
-    run_node(ImageRepublisherNode)
+def main(args=None) -> None:  # noqa: ANN001 - ROS argv
+    """Run the node on rclpy."""
+    run_node(ImageRepublisherNode, args)
 
 
 if __name__ == "__main__":

@@ -1,10 +1,15 @@
 """The navigator node: tasks, decisions, scene graph, odometry, planner status -> requests and goals.
 
 Thin: declares every NavigatorConfig field as a parameter, converts messages at the edge and
-calls localnav_ros.navigation.navigator.Navigator, whose outputs it publishes. Scene graphs
+calls localnav_ros.navigator.navigator.Navigator, whose outputs it publishes. Scene graphs
 (hydra_msgs/DsgUpdate, Spark-DSG binary) are decoded with scene_graph.spark_io.from_dsg_bytes
 (or an injected graph_decoder) and pass through prompting.StableIds, so the ids match the ones
 the prompt composer shows the decider (both see the same /localnav/dsg stream in order).
+
+The navigator works in odom unless `map_frame` names another frame (`map`): then it follows
+map_frame -> odom_frame on /tf, composes odometry with it and sends goals back in odom, the
+planner's frame (localnav_ros.navigator.map_frame). The scene graph must then be in map_frame too
+(the builder with the same `map_frame`, or Hydra).
 """
 
 from __future__ import annotations
@@ -13,11 +18,12 @@ from collections.abc import Callable
 from typing import Any
 
 from localnav_ros.geometry import quat_to_matrix, yaw_of, yaw_to_quat
-from localnav_ros.msgs import header, make, ns_to_stamp
-from localnav_ros.navigation.navigator import Navigator
-from localnav_ros.navigation.navigator_config import NavigatorConfig, config_defaults
-from localnav_ros.navigation.navigator_goals import PoseGoal
-from localnav_ros.navigation.navigator_types import (
+from localnav_ros.msgs import header, make, ns_to_stamp, pose_msg_to_matrix
+from localnav_ros.navigator.config import NavigatorConfig
+from localnav_ros.navigator.goals import PoseGoal
+from localnav_ros.navigator.map_frame import MapFrame
+from localnav_ros.navigator.navigator import Navigator
+from localnav_ros.navigator.types import (
     DecisionIn,
     DecisionRequestOut,
     NavigatorOutput,
@@ -27,10 +33,11 @@ from localnav_ros.navigation.navigator_types import (
 )
 from localnav_ros.prompting.stable_ids import StableIds
 from localnav_ros.runtime import Node, run_node
+from localnav_ros.runtime.parameters import declare_config
 from localnav_ros.scene_graph.errors import SceneGraphError
-from localnav_ros.scene_graph.labelspace import load_labelspace
 from localnav_ros.scene_graph.spark_io import from_dsg_bytes
 from localnav_ros.scene_graph.types import SceneGraph
+from localnav_ros.vocab import load_labelspace
 
 GraphDecoder = Callable[[bytes], SceneGraph]
 
@@ -47,9 +54,10 @@ class NavigatorNode(Node):
     def __init__(self, runtime, graph_decoder: GraphDecoder | None = None,  # noqa: ANN001 - a runtime.Runtime
                  **parameter_overrides: Any) -> None:
         super().__init__("navigator", runtime, parameter_overrides)
-        values = {name: self.declare_parameter(name, default) for name, default in config_defaults().items()}
-        self.navigator = Navigator(NavigatorConfig(**values))
+        self.navigator = Navigator(declare_config(self.declare_parameter, NavigatorConfig))
         self.odom_frame = self.declare_parameter("odom_frame", "odom")
+        map_frame = self.declare_parameter("map_frame", "odom")
+        self.map = MapFrame(map_frame, self.odom_frame) if map_frame != self.odom_frame else None
         labelspace_path = self.declare_parameter("labelspace_path", "")
         labelspace = load_labelspace(labelspace_path) if labelspace_path else None
         self.decode = graph_decoder or (lambda data: from_dsg_bytes(data, labelspace))
@@ -75,6 +83,9 @@ class NavigatorNode(Node):
         self.create_subscription("localnav_msgs/msg/PlannerStatus",
                                  self.declare_parameter("planner_status_topic", "localnav/planner_status"),
                                  self.on_planner_status, 10)
+        tf_topic = self.declare_parameter("tf_topic", "/tf")
+        if self.map is not None:
+            self.create_subscription("tf2_msgs/msg/TFMessage", tf_topic, self.on_tf, 100)
         self.create_timer(1.0 / self.declare_parameter("tick_rate_hz", 10.0), self.on_tick)
         self.create_timer(1.0 / self.declare_parameter("status_rate_hz", 1.0), self.on_status_timer)
 
@@ -90,6 +101,11 @@ class NavigatorNode(Node):
         self._publish(self.navigator.on_decision(decision, self._now_ns()))
 
     def on_dsg(self, msg) -> None:  # noqa: ANN001 - hydra_msgs/DsgUpdate
+        frame = self.map.map_frame if self.map is not None else self.odom_frame
+        if msg.header.frame_id and msg.header.frame_id != frame:
+            self.get_logger().warning(
+                f"scene graph updates come in frame {msg.header.frame_id!r}, the navigator works in {frame!r}: "
+                f"set the navigator's map_frame (and the builder's) to the graph's frame", once=True)
         try:
             graph = self.decode(bytes(msg.layer_contents))
         except SceneGraphError as error:
@@ -101,9 +117,22 @@ class NavigatorNode(Node):
         self._publish(self.navigator.on_graph(graph, self._now_ns()))
 
     def on_odom(self, msg) -> None:  # noqa: ANN001 - nav_msgs/Odometry
+        if self.map is not None:
+            pose = self.map.pose_in_map(pose_msg_to_matrix(msg.pose.pose))
+            if pose is None:
+                self.get_logger().warning(f"odometry is dropped until {self.map.map_frame} -> {self.odom_frame} "
+                                          f"arrives on /tf (map_frame is {self.map.map_frame!r})", once=True)
+                return
+            self._publish(self.navigator.on_odometry(*pose, self._now_ns()))
+            return
         p, q = msg.pose.pose.position, msg.pose.pose.orientation
         yaw_rad = yaw_of(quat_to_matrix((q.x, q.y, q.z, q.w)))
         self._publish(self.navigator.on_odometry((p.x, p.y, p.z), yaw_rad, self._now_ns()))
+
+    def on_tf(self, msg) -> None:  # noqa: ANN001 - tf2_msgs/TFMessage
+        for tf in msg.transforms:
+            if tf.header.frame_id == self.map.map_frame and tf.child_frame_id == self.odom_frame:
+                self.map.update(pose_msg_to_matrix(tf.transform))
 
     def on_planner_status(self, msg) -> None:  # noqa: ANN001 - localnav_msgs/PlannerStatus
         self._publish(self.navigator.on_planner_status(msg.goal_id, int(msg.state), self._now_ns()))
@@ -116,6 +145,9 @@ class NavigatorNode(Node):
 
     # -- outputs --------------------------------------------------------------------------------
     def _pose(self, goal: PoseGoal) -> Any:
+        """goal as a geometry_msgs/Pose in odom (from the navigator's map frame, when it has one)."""
+        if self.map is not None:
+            goal = self.map.goal_in_odom(goal)
         x, y, z = goal.position_m
         qx, qy, qz, qw = (float(v) for v in yaw_to_quat(goal.yaw_rad))
         return make("geometry_msgs/msg/Pose", position=make("geometry_msgs/msg/Point", x=x, y=y, z=z),

@@ -31,20 +31,28 @@ from localnav_ros.prompting import (
     FrameBuffer,
     FrameBufferConfig,
     LlamaTokenCounter,
-    MarksConfig,
-    PanoramaConfig,
     PromptError,
-    StableIdsConfig,
-    TextConfig,
     estimate_tokens,
-    parse_style,
     smollm2_gguf_path,
 )
 from localnav_ros.runtime import SENSOR_QOS, Node, run_node
+from localnav_ros.runtime.parameters import declare_config
 from localnav_ros.scene_graph.errors import SceneGraphError
-from localnav_ros.scene_graph.labelspace import load_labelspace
 from localnav_ros.scene_graph.spark_io import from_dsg_bytes
 from localnav_ros.scene_graph.types import SceneGraph
+from localnav_ros.vocab import load_labelspace
+
+COMPOSER_NAMES = {
+    "text": "",
+    "marks": "",
+    "panorama": "panorama_",
+    "stable_ids.object_radius_m": "object_match_radius_m",
+    "stable_ids.object_min_iou": "object_match_min_iou",
+    "stable_ids.room_min_place_overlap": "room_match_min_place_overlap",
+    "stable_ids.room_radius_m": "room_match_radius_m",
+}
+"""The ComposerConfig's parameters as users know them: text and marks flat, panorama_*, *_match_*;
+the colour check's as colours.*."""
 
 
 class PromptComposerNode(Node):
@@ -53,33 +61,16 @@ class PromptComposerNode(Node):
     def __init__(self, runtime, **parameter_overrides) -> None:  # noqa: ANN001 - a runtime.Runtime
         super().__init__("prompt_composer", runtime, parameter_overrides)
         p = self.declare_parameter
-        width, height = p("image_width_px", 640), p("image_height_px", 360)
-        config = ComposerConfig(
-            text=TextConfig(style=parse_style(p("style", "normal")), token_budget=p("token_budget", 1500),
-                            near_radius_m=p("near_radius_m", 1.0), max_history=p("max_history", 8)),
-            marks=MarksConfig(min_depth_m=p("min_depth_m", 0.1), occlusion_tolerance_m=p("occlusion_tolerance_m", 0.3),
-                              depth_window_px=p("depth_window_px", 2), font_scale=p("font_scale", 0.5)),
-            panorama=PanoramaConfig(views=p("panorama_views", 6), view_width_px=p("panorama_view_width_px", 320),
-                                    view_height_px=p("panorama_view_height_px", 180)),
-            stable_ids=StableIdsConfig(object_radius_m=p("object_match_radius_m", 0.5),
-                                       object_min_iou=p("object_match_min_iou", 0.3),
-                                       room_min_place_overlap=p("room_match_min_place_overlap", 0.3),
-                                       room_radius_m=p("room_match_radius_m", 2.0)),
-            image_width_px=width,
-            image_height_px=height,
-            locate_radius_m=p("locate_radius_m", 1.5),
-        )
+        config = declare_config(p, ComposerConfig, names=COMPOSER_NAMES)
         # "" counts tokens with the cheap estimate; "smollm2" or a GGUF path with that model's tokenizer.
         tokenizer = p("tokenizer_gguf_path", "")
         counter = estimate_tokens
         if tokenizer:
             counter = LlamaTokenCounter(smollm2_gguf_path() if tokenizer == "smollm2" else tokenizer)
         self.composer = Composer(config, counter)
-        self.frames = FrameBuffer(FrameBufferConfig(
-            keep_rate_hz=p("frame_keep_rate_hz", 2.0), window_s=p("frame_window_s", 40.0),
-            max_pose_gap_s=p("max_pose_gap_s", 0.1), max_depth_gap_s=p("max_depth_gap_s", 0.1),
-            width_px=width, height_px=height,
-        ))
+        self.frames = FrameBuffer(declare_config(
+            p, FrameBufferConfig, names={"keep_rate_hz": "frame_keep_rate_hz", "window_s": "frame_window_s"},
+            given={"width_px": config.image_width_px, "height_px": config.image_height_px}))
         # ZED2i: the left optical frame sits 6 cm left of zed_camera_link (half the baseline).
         self.T_link_optical = make_transform(R_BODY_OPTICAL, tuple(p("optical_offset_m", [0.0, 0.06, 0.0])))
         labelspace_path = p("labelspace_path", "")
@@ -91,6 +82,10 @@ class PromptComposerNode(Node):
         self.dropped: Counter[str] = Counter()
         self.published = 0
         self.prompt_pub = self.create_publisher("localnav_msgs/msg/Prompt", p("prompt_topic", "localnav/prompt"), 10)
+        # The set-of-marks image (and the panorama) also as plain images, so RViz can show them.
+        self.marks_pub = self.create_publisher("sensor_msgs/msg/Image", p("marks_image_topic", "localnav/prompt/image"), 10)
+        self.panorama_pub = self.create_publisher("sensor_msgs/msg/Image",
+                                                  p("panorama_image_topic", "localnav/prompt/panorama"), 10)
         self.create_subscription("hydra_msgs/msg/DsgUpdate", p("dsg_topic", "localnav/dsg"), self.on_dsg, 10)
         self.create_subscription("sensor_msgs/msg/Image", p("rgb_topic", "zed/zed_node/rgb/color/rect/image"),
                                  self.on_rgb, SENSOR_QOS)
@@ -173,6 +168,10 @@ class PromptComposerNode(Node):
             valid_object_ids=np.asarray(prompt.valid_object_ids, dtype=np.uint32),
             valid_room_ids=np.asarray(prompt.valid_room_ids, dtype=np.uint32),
         ))
+        if prompt.image is not None:
+            self.marks_pub.publish(images["image"])
+        if prompt.panorama is not None:
+            self.panorama_pub.publish(images["panorama"])
         self.published += 1
 
 

@@ -15,8 +15,8 @@ from typing import Any
 
 from localnav_ros.msgs import MsgError, image_to_rgb, numpy_to_image, stamp_to_ns
 from localnav_ros.runtime import Node, QoS, run_node
-from localnav_ros.scene_graph.labelspace import DEFAULT_LABELSPACE
-from localnav_ros.segmentation import DEFAULT_MAPPING, SegmentationError, SegmenterConfig, SemanticSegmenter
+from localnav_ros.runtime.parameters import declare_config
+from localnav_ros.segmentation import SegmentationError, SegmenterConfig, SemanticSegmenter
 
 
 class SegmenterNode(Node):
@@ -25,11 +25,8 @@ class SegmenterNode(Node):
     def __init__(self, runtime: Any, **parameter_overrides: Any) -> None:
         super().__init__("segmenter", runtime, parameter_overrides)
         p = self.declare_parameter
-        config = SegmenterConfig(
-            model_path=p("model_path", ""), mapping_path=p("mapping_path", str(DEFAULT_MAPPING)),
-            labelspace_path=p("labelspace_path", str(DEFAULT_LABELSPACE)), fallback_label=p("fallback_label", "void"),
-            device=p("device", "cpu"), num_threads=p("num_threads", 0),
-        )
+        # The model has no default location: "" until a parameter file names it (load says so).
+        config = declare_config(p, SegmenterConfig, given={"model_path": p("model_path", "")})
         rate_hz = p("max_rate_hz", 2.0)
         self.min_period_ns = int(1e9 / rate_hz) if rate_hz > 0 else 0
         self.segmenter = SemanticSegmenter.load(config)

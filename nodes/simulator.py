@@ -11,10 +11,10 @@ from __future__ import annotations
 import math
 from typing import Any
 
-from localnav_ros.closedloop.simulation import Simulation
 from localnav_ros.geometry import yaw_of
 from localnav_ros.msgs import msg_type, pose_msg_to_matrix
 from localnav_ros.runtime import LATCHED_QOS, Node
+from localnav_ros.sim.simulation import Simulation
 
 _COMMAND = msg_type("localnav_msgs/msg/PoseCommand")
 

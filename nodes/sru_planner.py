@@ -1,25 +1,38 @@
 """The SRU point-goal planner node: depth + odometry + point goal -> /cmd_vel and status.
 
 Thin: declares parameters, converts messages, and calls
-localnav_ros.navigation.sru_controller.PlannerController at a fixed rate (5 Hz by default).
+localnav_ros.planner.controller.PlannerController at a fixed rate (5 Hz by default).
 On the handheld platform the command is the operator's guidance; it is published the same way.
 """
 
 from __future__ import annotations
 
-import math
 from pathlib import Path
 
 import numpy as np
 
+from localnav_ros.checks import check_range
 from localnav_ros.msgs import MsgError, depth_to_metres, header, image_to_numpy, make, pose_msg_to_matrix, stamp_to_ns
-from localnav_ros.navigation.obstacle_memory import MemoryConfig
-from localnav_ros.navigation.recovery import RecoveryConfig
-from localnav_ros.navigation.route import RouteConfig
-from localnav_ros.navigation.safety import PLATFORM_LIMITS, SafetyConfig
-from localnav_ros.navigation.sru_controller import ControllerConfig, PlannerController
-from localnav_ros.navigation.sru_model import DEFAULT_WEIGHTS, SruPlanner
+from localnav_ros.planner.controller import ControllerConfig, PlannerController
+from localnav_ros.planner.errors import PlannerError
+from localnav_ros.planner.model import DEFAULT_WEIGHTS, SruPlanner
+from localnav_ros.platform.limits import PLATFORM_LIMITS
 from localnav_ros.runtime import SENSOR_QOS, Node, run_node
+from localnav_ros.runtime.parameters import declare_config, degrees
+
+PARAMETER_NAMES = {
+    "safety": "",
+    "safety.camera_pitch_down_rad": degrees("camera_pitch_down_deg"),
+    "safety.horizontal_fov_rad": degrees("horizontal_fov_deg"),
+    "safety.max_deflection_rad": degrees("max_deflection_deg"),
+    "safety.memory.duration_s": "obstacle_memory_s",
+    "safety.memory.stall_ticks": "stall_ticks",
+    "recovery": "recovery_",
+    "route": "route_",
+}
+"""The ControllerConfig's parameters as users know them: flat, angles in degrees; the other
+obstacle-memory fields as memory.*. Each config checks its ranges when built, so a value out of
+range stops the node at start-up with the parameter's name and range."""
 
 
 class SruPlannerNode(Node):
@@ -31,33 +44,11 @@ class SruPlannerNode(Node):
         if platform not in PLATFORM_LIMITS:
             raise ValueError(f"platform {platform!r} is not one of {sorted(PLATFORM_LIMITS)}")
         rate_hz = self.declare_parameter("rate_hz", 5.0)
+        check_range("rate_hz", rate_hz, 1.0, 50.0, "Hz", error=PlannerError)
         weights = self.declare_parameter("weights_path", "")
-        enable_timeout_s = self.declare_parameter("enable_timeout_s", 0.0)
-        safety = SafetyConfig(
-            limits=PLATFORM_LIMITS[platform],
-            stop_distance_m=self.declare_parameter("stop_distance_m", 0.4),
-            robot_half_width_m=self.declare_parameter("robot_half_width_m", 0.2),
-            camera_forward_offset_m=self.declare_parameter("camera_forward_offset_m", 0.3),
-            camera_height_m=self.declare_parameter("camera_height_m", 0.6),
-            camera_pitch_down_rad=math.radians(self.declare_parameter("camera_pitch_down_deg", 0.0)),
-            memory=MemoryConfig(duration_s=self.declare_parameter("obstacle_memory_s", 3.0),
-                                stall_ticks=self.declare_parameter("stall_ticks", 2)),
-            max_deflection_rad=math.radians(self.declare_parameter("max_deflection_deg", 25.0)),
-            sensor_min_depth_m=self.declare_parameter("sensor_min_depth_m", 0.3),
-            horizontal_fov_rad=math.radians(self.declare_parameter("horizontal_fov_deg", 100.0)),
-            depth_timeout_s=self.declare_parameter("depth_timeout_s", 0.5),
-            odom_timeout_s=self.declare_parameter("odom_timeout_s", 0.5),
-            goal_timeout_s=self.declare_parameter("goal_timeout_s", 60.0),
-            require_enable=self.declare_parameter("require_enable", True),
-            enable_timeout_s=enable_timeout_s if enable_timeout_s > 0 else None,
-            nominal_period_s=1.0 / rate_hz,
-        )
-        recovery = RecoveryConfig(window_s=self.declare_parameter("recovery_window_s", 4.0),
-                                  min_progress_m=self.declare_parameter("recovery_min_progress_m", 0.25))
-        route = RouteConfig(lookahead_m=self.declare_parameter("route_lookahead_m", 1.5),
-                            range_m=self.declare_parameter("route_range_m", 4.0))
-        config = ControllerConfig(goal_tolerance_m=self.declare_parameter("goal_tolerance_m", 0.75), safety=safety,
-                                  recovery=recovery, route=route)
+        config = declare_config(
+            self.declare_parameter, ControllerConfig, names=PARAMETER_NAMES,
+            given={"safety.limits": PLATFORM_LIMITS[platform], "safety.nominal_period_s": 1.0 / rate_hz})
         self.odom_frame = self.declare_parameter("odom_frame", "odom")
         self.base_frame = self.declare_parameter("base_frame", "base_link")
         self.controller = PlannerController(config, SruPlanner.load(Path(weights) if weights else DEFAULT_WEIGHTS))

@@ -12,16 +12,10 @@ invalid Decision carrying the reason, so the navigator retries or falls back ins
 
 from __future__ import annotations
 
-from localnav_ros.decider import (
-    DeciderError,
-    DecisionResult,
-    config_from_parameters,
-    decision_input,
-    decision_message,
-    make_backend,
-    seed_for_request,
-)
+from localnav_ros.adapters.prompt_io import decision_input, decision_message
+from localnav_ros.decider import DeciderConfig, DeciderError, DecisionResult, make_backend, seed_for_request
 from localnav_ros.runtime import Node, run_node
+from localnav_ros.runtime.parameters import declare_config
 
 
 class VlmDeciderNode(Node):
@@ -29,7 +23,7 @@ class VlmDeciderNode(Node):
 
     def __init__(self, runtime, **parameter_overrides) -> None:  # noqa: ANN001 - a runtime.Runtime
         super().__init__("vlm_decider", runtime, parameter_overrides)
-        self.config = config_from_parameters(self.declare_parameter)
+        self.config = declare_config(self.declare_parameter, DeciderConfig)
         self.seed = int(self.declare_parameter("seed", 0))
         self.backend = make_backend(self.config)
         self.counts = {"valid": 0, "invalid": 0, "errors": 0}

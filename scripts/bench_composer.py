@@ -21,14 +21,13 @@ import cv2
 import numpy as np
 
 from localnav_ros.geometry import R_BODY_OPTICAL, make_transform
+from localnav_ros.navigator.history import HistoryEntry, Outcome
 from localnav_ros.prompting import (
     CameraFrame,
     Composer,
     ComposerConfig,
-    HistoryEntry,
     LlamaTokenCounter,
     MarksConfig,
-    Outcome,
     PanoramaConfig,
     PromptStyle,
     TextConfig,

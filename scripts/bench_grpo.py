@@ -17,15 +17,15 @@ import argparse
 import dataclasses
 import statistics
 import time
-from pathlib import Path
 
 import torch
 
+from localnav_ros.paths import CONFIG_DIR
 from localnav_ros.training.config import GrpoConfig, config_from_yaml
 from localnav_ros.training.grpo import build_policy, group_advantages, group_loss, sample_group
 from localnav_ros.training.models import default_cache_dir, load_model_and_tokenizer, resolve_base
 
-PROFILE = Path(__file__).resolve().parents[1] / "config" / "training" / "rl_cpu.yaml"
+PROFILE = CONFIG_DIR / "training" / "rl_cpu.yaml"
 PROMPT_TOKENS = 600
 ANSWER_TOKENS = 80
 

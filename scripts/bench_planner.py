@@ -7,9 +7,10 @@
 Episodes have 2-10 m geodesic distance in homes whose seeds the training never saw; the
 privileged expert runs the same episodes as the reference. Both go through the same controller
 (goal tolerance 0.75 m, quadruped safety layer). Step time is preprocessing (a 640x360 ZED
-depth image down to 40x64) plus one network step, measured against the 200 ms control period;
-the whole controller tick (that plus the safety layer, its obstacle memory and the route) is
-timed too, median and largest (a tick that replans the route).
+depth image down to 40x64) plus one network step, measured against the 200 ms control period,
+on torch and on onnxruntime (the weights exported to a temporary .onnx, as the robot runs them,
+one onnxruntime thread); the whole controller tick (that plus the safety layer, its obstacle
+memory and the route) is timed too, median and largest (a tick that replans the route).
 Last line: `BENCH planner key=value ...`.
 """
 
@@ -17,17 +18,19 @@ from __future__ import annotations
 
 import argparse
 import statistics
+import tempfile
 import time
 from pathlib import Path
 
 import numpy as np
 import torch
 
-from localnav_ros.navigation.expert import ExpertConfig
-from localnav_ros.navigation.sru_controller import ControllerConfig, PlannerController
-from localnav_ros.navigation.sru_dagger import ImitationSource
-from localnav_ros.navigation.sru_model import DEFAULT_WEIGHTS, SruPlanner
-from localnav_ros.navigation.sru_rollout import EpisodeResult, RolloutConfig, SimWorld, run_episode, sample_episodes
+from localnav_ros.planner.controller import ControllerConfig, PlannerController
+from localnav_ros.planner.model import DEFAULT_WEIGHTS, SruPlanner
+from localnav_ros.training.sru.dagger import ImitationSource
+from localnav_ros.training.sru.expert import ExpertConfig
+from localnav_ros.training.sru.export import ExportResult, export_onnx
+from localnav_ros.training.sru.rollout import EpisodeResult, RolloutConfig, SimWorld, run_episode, sample_episodes
 
 TEST_HOME_SEEDS = tuple(range(101_000, 101_020))  # the sim test split; training uses train-split homes
 CONTROL_PERIOD_MS = 200.0
@@ -82,6 +85,14 @@ def tick_time_ms(planner: SruPlanner, repeats: int) -> tuple[float, float]:
     return statistics.median(wall), max(wall)
 
 
+def onnx_step_time_ms(weights: Path, repeats: int) -> tuple[float, float, ExportResult]:
+    """step_time_ms of the weights exported to ONNX and run on onnxruntime, and the export's check."""
+    with tempfile.TemporaryDirectory() as folder:
+        export = export_onnx(weights, Path(folder) / "sru_policy.onnx")
+        wall_ms, cpu_ms = step_time_ms(SruPlanner.load(export.path), repeats)
+    return wall_ms, cpu_ms, export
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--quick", action="store_true", help="10 episodes in 5 homes")
@@ -104,6 +115,7 @@ def main() -> None:
             expert_results.append(run_episode(world, episode, expert, rollout, pose_listener=expert.observe_pose))
     policy, expert = summarise(policy_results), summarise(expert_results)
     step_ms, step_cpu_ms = step_time_ms(planner, 50 if args.quick else 300)
+    onnx_ms, onnx_cpu_ms, export = onnx_step_time_ms(args.weights, 50 if args.quick else 300)
     tick_ms, tick_max_ms = tick_time_ms(planner, 50 if args.quick else 300)
     depth = "ZED2i depth errors" if args.depth_noise else "clean depth"
     print(f"{len(policy_results)} episodes in {len(homes)} unseen homes, {depth}, {time.monotonic() - t0:.0f} s")
@@ -113,12 +125,15 @@ def main() -> None:
     print(f"  planner/expert: success {policy['sr'] / max(expert['sr'], 1e-9):.2f}, SPL {policy['spl'] / max(expert['spl'], 1e-9):.2f}")
     print(f"  step (preprocess + network, {args.threads} thread): median {step_ms:.2f} ms = "
           f"{step_ms / CONTROL_PERIOD_MS:.1%} of the {CONTROL_PERIOD_MS:.0f} ms control period (CPU time {step_cpu_ms:.2f} ms)")
+    print(f"  step on onnxruntime (1 thread): median {onnx_ms:.2f} ms = {onnx_ms / CONTROL_PERIOD_MS:.1%} of the period "
+          f"(CPU time {onnx_cpu_ms:.2f} ms); |onnxruntime - torch| at most {export.max_abs_difference:.1e}")
     print(f"  whole controller tick (step + safety layer with obstacle memory + route): median {tick_ms:.2f} ms = "
           f"{tick_ms / CONTROL_PERIOD_MS:.1%} of the period, largest {tick_max_ms:.2f} ms (a route replan)")
     print(f"BENCH planner episodes={len(policy_results)} depth_noise={int(args.depth_noise)} sr={policy['sr']:.3f} spl={policy['spl']:.3f} "
           f"collision_pct={policy['collision_pct']:.2f} recoveries={policy['recoveries']:.2f} expert_sr={expert['sr']:.3f} expert_spl={expert['spl']:.3f} "
           f"expert_collision_pct={expert['collision_pct']:.2f} step_ms={step_ms:.2f} step_cpu_ms={step_cpu_ms:.2f} "
-          f"step_fraction_of_period={step_ms / CONTROL_PERIOD_MS:.4f} tick_ms={tick_ms:.2f} tick_max_ms={tick_max_ms:.2f}")
+          f"step_fraction_of_period={step_ms / CONTROL_PERIOD_MS:.4f} tick_ms={tick_ms:.2f} tick_max_ms={tick_max_ms:.2f} "
+          f"onnx_step_ms={onnx_ms:.2f} onnx_step_cpu_ms={onnx_cpu_ms:.2f} onnx_max_abs_diff={export.max_abs_difference:.1e}")
 
 
 if __name__ == "__main__":

@@ -9,7 +9,7 @@ Renders a scripted tour of a procedural home (rendering is not timed), then meas
 - peak resident memory (target < 1.5 GB);
 speeds both in wall time and in this process's CPU time (the 2 shared cores are often busy with
 other work, which inflates wall time but not CPU time);
-- accuracy against the home's ground truth (evaluation.score), and frontiers at doorways from a
+- accuracy against the home's ground truth (sim.graph_scoring.score), and frontiers at doorways from a
   tour that leaves rooms unexplored.
 The last line is `BENCH scene_graph key=value ...`.
 """
@@ -27,16 +27,11 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from localnav_ros.scene_graph import (  # noqa: E402
-    PinholeCamera,
-    SceneGraphBuilder,
-    SceneGraphConfig,
-    load_labelspace,
-    to_dsg_bytes,
-    to_marker_array,
-)
-from localnav_ros.scene_graph.evaluation import TourRecord, render_tour, score, tour_poses  # noqa: E402
+from localnav_ros.adapters.markers import to_marker_array
+from localnav_ros.scene_graph import PinholeCamera, SceneGraphBuilder, SceneGraphConfig, to_dsg_bytes
+from localnav_ros.sim.graph_scoring import TourRecord, render_tour, score, tour_poses  # noqa: E402
 from localnav_ros.sim.home import generate_home  # noqa: E402
+from localnav_ros.vocab import load_labelspace
 
 HYDRA_BACKEND_HZ = 2.0
 ZED_HZ = 15.0

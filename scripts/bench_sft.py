@@ -16,16 +16,16 @@ from __future__ import annotations
 import argparse
 import statistics
 import time
-from pathlib import Path
 
 import torch
 from peft import get_peft_model
 
+from localnav_ros.paths import CONFIG_DIR
 from localnav_ros.training.config import SftConfig, config_from_yaml
 from localnav_ros.training.models import default_cache_dir, load_model_and_tokenizer, resolve_base
 from localnav_ros.training.sft import lora_config
 
-PROFILE = Path(__file__).resolve().parents[1] / "config" / "training" / "sft_cpu.yaml"
+PROFILE = CONFIG_DIR / "training" / "sft_cpu.yaml"
 SEQUENCE_TOKENS = 630
 
 

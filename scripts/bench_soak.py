@@ -29,13 +29,13 @@ from typing import Any
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from localnav_ros.bags import BagMessage, read_bag, replay  # noqa: E402
-from localnav_ros.closedloop.graph import REPLAY_NODES, build_nodes  # noqa: E402
-from localnav_ros.closedloop.runner import CONFIG_DIR  # noqa: E402
 from localnav_ros.msgs import ns_to_stamp, stamp_to_ns  # noqa: E402
+from localnav_ros.paths import CONFIG_DIR, PROJECT_ROOT
 from localnav_ros.runtime import InProcessRuntime  # noqa: E402
 from localnav_ros.scene_graph.spark_io import from_dsg_bytes  # noqa: E402
+from nodes.registry import REPLAY_NODES, build_nodes  # noqa: E402
 
-BAG = Path(__file__).resolve().parents[1] / "bags" / "quadruped_person_chair"
+BAG = PROJECT_ROOT / "bags" / "quadruped_person_chair"
 DEPTH_TOPIC = "/zed/zed_node/depth/depth_registered/compressedDepth"
 
 

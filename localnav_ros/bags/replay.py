@@ -66,7 +66,7 @@ def replay(
             result.start_ns = message.log_time_ns
         try:
             msg = message.decode()
-        except MsgError:
+        except (MsgError, BagError):  # an unknown type, or no CDR or no type to decode (reader warned)
             result.undecodable[message.topic] = result.undecodable.get(message.topic, 0) + 1
             continue
         runtime.spin_until(message.log_time_ns - 1)

@@ -1,69 +1,109 @@
-"""Write rosbag2 MCAP bags (zstd chunks) with our message definitions embedded.
+"""Write rosbag2 bags of version 9 (MCAP storage, zstd chunks) through rosbags' rosbag2 writer.
 
-Files are written with the mcap library, as rosbag2's MCAP storage plugin lays them out (profile
-ros2, schemas in ros2msg encoding, channels in cdr), plus a metadata.yaml of rosbag2 version 9,
-so `ros2 bag`, rosbags and the independent mcap_ros2 decoder all read them. Nothing in a bag
-depends on the wall clock: the same messages give byte-identical files.
+rosbags lays the files out as rosbag2's MCAP storage plugin does: profile ros2, each type's
+schema in ros2msg with its dependent types, channels in cdr with their offered QoS, a 'rosbag2'
+metadata record, and a metadata.yaml whose topics carry their QoS as a YAML list and their
+RIHS01 type hash: the shape Jazzy's `ros2 bag info` and `ros2 bag play` parse (a hand-written
+file that kept version 8's QoS string under version 9 made both fail). The one thing rosbags
+leaves out, the chunk CRCs, is filled in on close. Nothing in a bag depends on the wall clock:
+the same messages give byte-identical files.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+import os
+import shutil
+import struct
+import tempfile
+import zlib
 from pathlib import Path
 from typing import Any
 
-import yaml
-from mcap.writer import CompressionType, Writer
+import zstandard
+from mcap.records import Chunk
+from mcap.stream_reader import StreamReader
+from rosbags.interfaces import Connection, Qos, QosDurability, QosHistory, QosLiveliness, QosReliability, QosTime
+from rosbags.rosbag2 import CompressionFormat, CompressionMode, StoragePlugin, Writer
 
 from localnav_ros.bags.errors import BagError
-from localnav_ros.msgs import TYPESTORE, rihs01, serialize
+from localnav_ros.msgs import serialize, typestore
 
-_QOS_RELIABLE = (
-    "- history: 1\n  depth: 10\n  reliability: 1\n  durability: 2\n  deadline:\n    sec: 9223372036\n"
-    "    nsec: 854775807\n  lifespan:\n    sec: 9223372036\n    nsec: 854775807\n  liveliness: 1\n"
-    "  liveliness_lease_duration:\n    sec: 9223372036\n    nsec: 854775807\n"
-    "  avoid_ros_namespace_conventions: false\n"
-)
+_INFINITE = QosTime(sec=9223372036, nsec=854775807)
+"""RMW_DURATION_INFINITE as rosbag2 records it (no deadline, lifespan or lease)."""
 
 
-@dataclass
-class _Topic:
-    channel_id: int
-    typename: str
-    count: int = 0
+def _offered_qos(depth: int, durability: QosDurability) -> Qos:
+    """A reliable keep-last profile, as rclcpp publishers offer by default."""
+    return Qos(
+        history=QosHistory.KEEP_LAST, depth=depth, reliability=QosReliability.RELIABLE, durability=durability,
+        deadline=_INFINITE, lifespan=_INFINITE, liveliness=QosLiveliness.AUTOMATIC,
+        liveliness_lease_duration=_INFINITE, avoid_ros_namespace_conventions=False,
+    )
 
 
-@dataclass
+_STREAM_QOS = _offered_qos(10, QosDurability.VOLATILE)
+_LATCHED_QOS = _offered_qos(1, QosDurability.TRANSIENT_LOCAL)
+_LATCHED_TOPICS = frozenset({"/tf_static"})
+"""Topics whose publishers latch (tf2's static broadcaster). `ros2 bag play` publishes with the
+recorded QoS, and a volatile /tf_static never reaches a tf listener, which asks for transient local."""
+
+
+_CRC_OFFSET = 1 + 8 + 3 * 8
+"""Where a chunk record's uncompressed_crc starts: after opcode, length, start, end and size."""
+
+
+def _chunk_crcs(path: Path) -> list[tuple[int, int]]:
+    """(file offset of the CRC field, CRC32 of the uncompressed records) of each chunk in path."""
+    crcs = []
+    with path.open("rb") as stream:
+        start = stream.tell()
+        for record in StreamReader(stream, emit_chunks=True).records:
+            if isinstance(record, Chunk):
+                data = zstandard.decompress(record.data, record.uncompressed_size)
+                crcs.append((start + _CRC_OFFSET, zlib.crc32(data)))
+            start = stream.tell()
+    return crcs
+
+
+def _fill_chunk_crcs(path: Path) -> None:
+    """Write each chunk's CRC, which rosbags leaves 0 ('not computed') and rosbag2's libmcap writes.
+
+    With it a reader that validates CRCs stops at a damaged chunk instead of decoding garbage:
+    zstd data mostly made of raw literals (JPEG and PNG bytes) still decompresses when damaged.
+    """
+    crcs = _chunk_crcs(path)
+    with path.open("r+b") as stream:
+        for offset, crc in crcs:
+            stream.seek(offset)
+            stream.write(struct.pack("<I", crc))
+
+
 class BagWriter:
     """A rosbag2 bag folder holding one MCAP file; use as a context manager.
 
     Args:
         path: the bag folder to create (must not exist); a path ending in .mcap writes that one
-            file alone, without metadata.yaml (`ros2 bag play` and our reader take it as a bag).
-        chunk_size: MCAP chunk size in bytes; each chunk is zstd-compressed.
+            storage file alone, without metadata.yaml (`ros2 bag play` and our reader take it as
+            a bag: the file holds its own rosbag2 metadata record).
     """
 
-    path: Path
-    chunk_size: int = 4 * 1024 * 1024
-    _topics: dict[str, _Topic] = field(default_factory=dict, init=False)
-    _schemas: dict[str, int] = field(default_factory=dict, init=False)
-    _start_ns: int | None = field(default=None, init=False)
-    _end_ns: int = field(default=0, init=False)
-
-    def __post_init__(self) -> None:
-        self.path = Path(self.path)
+    def __init__(self, path: Path | str) -> None:
+        self.path = Path(path)
         if self.path.exists():
             raise BagError(f"{self.path} exists; remove it or choose another output path")
-        self._single_file = self.path.suffix == ".mcap"
-        if self._single_file:
+        self._staging: Path | None = None
+        folder = self.path
+        if self.path.suffix == ".mcap":
+            # rosbags writes a folder named like its file; build it beside the target, keep the file.
             self.path.parent.mkdir(parents=True, exist_ok=True)
-            self._stream = self.path.open("wb")
-        else:
-            self.path.mkdir(parents=True)
-            self._file_name = f"{self.path.name}_0.mcap"
-            self._stream = (self.path / self._file_name).open("wb")
-        self._writer = Writer(self._stream, chunk_size=self.chunk_size, compression=CompressionType.ZSTD)
-        self._writer.start(profile="ros2", library="localnav_ros")
+            self._staging = Path(tempfile.mkdtemp(prefix=f".{self.path.name}.", dir=self.path.parent))
+            folder = self._staging / self.path.stem
+        self._writer = Writer(folder, version=9, storage_plugin=StoragePlugin.MCAP)
+        self._writer.set_compression(CompressionMode.STORAGE, CompressionFormat.ZSTD)
+        self._writer.open()
+        self._storage = self._writer.storage.path  # rosbags names it after the folder
+        self._connections: dict[str, Connection] = {}
+        self._closed = False
 
     def __enter__(self) -> BagWriter:
         return self
@@ -73,69 +113,37 @@ class BagWriter:
 
     def add_topic(self, topic: str, typename: str) -> None:
         """Declare a topic (done on the first write; call it for topics that may stay empty)."""
-        if topic in self._topics:
-            if self._topics[topic].typename != typename:
-                raise BagError(f"topic {topic} already holds {self._topics[topic].typename}, not {typename}")
+        if topic in self._connections:
+            if self._connections[topic].msgtype != typename:
+                raise BagError(f"topic {topic} already holds {self._connections[topic].msgtype}, not {typename}")
             return
-        if typename not in self._schemas:
-            msgdef, _ = TYPESTORE.generate_msgdef(typename, ros_version=2)
-            self._schemas[typename] = self._writer.register_schema(typename, "ros2msg", msgdef.encode())
-        channel = self._writer.register_channel(
-            topic, "cdr", self._schemas[typename], {"offered_qos_profiles": _QOS_RELIABLE}
+        store = typestore()
+        if typename not in store.fielddefs:
+            raise BagError(
+                f"{self.path}: cannot declare {topic}: unknown message type {typename!r}; "
+                "add its .msg file under msg_schemas/"
+            )
+        qos = _LATCHED_QOS if topic in _LATCHED_TOPICS else _STREAM_QOS
+        self._connections[topic] = self._writer.add_connection(
+            topic, typename, typestore=store, offered_qos_profiles=[qos]
         )
-        self._topics[topic] = _Topic(channel, typename)
 
-    def write(self, topic: str, typename: str, stamp_ns: int, msg: Any) -> None:
-        """Serialise and append msg at log time stamp_ns."""
-        self.write_raw(topic, typename, stamp_ns, serialize(msg, typename))
+    def write(self, topic: str, typename: str, log_time_ns: int, msg: Any) -> None:
+        """Serialise and append msg at log time log_time_ns."""
+        self.write_raw(topic, typename, log_time_ns, serialize(msg, typename))
 
-    def write_raw(self, topic: str, typename: str, stamp_ns: int, data: bytes) -> None:
-        """Append already-serialised CDR bytes at log time stamp_ns."""
+    def write_raw(self, topic: str, typename: str, log_time_ns: int, data: bytes) -> None:
+        """Append already-serialised CDR bytes at log time log_time_ns."""
         self.add_topic(topic, typename)
-        entry = self._topics[topic]
-        self._writer.add_message(entry.channel_id, int(stamp_ns), data, int(stamp_ns), entry.count)
-        entry.count += 1
-        self._start_ns = stamp_ns if self._start_ns is None else min(self._start_ns, stamp_ns)
-        self._end_ns = max(self._end_ns, stamp_ns)
+        self._writer.write(self._connections[topic], int(log_time_ns), data)
 
     def close(self) -> None:
-        """Finish the MCAP file and write metadata.yaml."""
-        if self._stream.closed:
+        """Finish the MCAP file and write metadata.yaml (or move the lone .mcap file into place)."""
+        if self._closed:
             return
-        self._writer.finish()
-        self._stream.close()
-        if self._single_file:
-            return
-        start = self._start_ns or 0
-        info = {
-            "version": 9,
-            "storage_identifier": "mcap",
-            "duration": {"nanoseconds": self._end_ns - start if self._start_ns is not None else 0},
-            "starting_time": {"nanoseconds_since_epoch": start},
-            "message_count": sum(t.count for t in self._topics.values()),
-            "topics_with_message_count": [
-                {
-                    "topic_metadata": {
-                        "name": name, "type": t.typename, "serialization_format": "cdr",
-                        "offered_qos_profiles": _QOS_RELIABLE, "type_description_hash": rihs01(t.typename),
-                    },
-                    "message_count": t.count,
-                }
-                for name, t in sorted(self._topics.items())
-            ],
-            "compression_format": "",
-            "compression_mode": "",
-            "relative_file_paths": [self._file_name],
-            "files": [
-                {
-                    "path": self._file_name,
-                    "starting_time": {"nanoseconds_since_epoch": start},
-                    "duration": {"nanoseconds": self._end_ns - start if self._start_ns is not None else 0},
-                    "message_count": sum(t.count for t in self._topics.values()),
-                }
-            ],
-            "custom_data": {},
-            "ros_distro": "jazzy",
-        }
-        text = yaml.safe_dump({"rosbag2_bagfile_information": info}, sort_keys=False)
-        (self.path / "metadata.yaml").write_text(text)
+        self._closed = True
+        self._writer.close()
+        _fill_chunk_crcs(self._storage)
+        if self._staging is not None:
+            os.replace(self._storage, self.path)
+            shutil.rmtree(self._staging)

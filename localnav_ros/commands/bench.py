@@ -5,9 +5,10 @@ from __future__ import annotations
 import argparse
 import subprocess
 import sys
-from pathlib import Path
 
-SCRIPTS = Path(__file__).resolve().parents[2] / "scripts"
+from localnav_ros.paths import PROJECT_ROOT
+
+SCRIPTS = PROJECT_ROOT / "scripts"
 
 
 def add_parser(subparsers: argparse._SubParsersAction) -> None:

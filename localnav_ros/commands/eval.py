@@ -17,19 +17,13 @@ import json
 import sys
 from pathlib import Path
 
-from localnav_ros.closedloop.runner import CONFIG_DIR, RunConfig
-from localnav_ros.closedloop.scenarios import episode_tasks
-from localnav_ros.commands.run import (
-    LORA_HELP,
-    add_run_arguments,
-    decider_overrides,
-    print_summary,
-    run_config,
-    run_tasks,
-)
+from localnav_ros.commands.options import LORA_HELP, add_run_arguments, parse_decider_params, positive_int, run_config
 from localnav_ros.decider.config import EMBEDDED_ADAPTER
+from localnav_ros.harness.runner import decider_overrides, run_tasks, summary_table
+from localnav_ros.harness.scenarios import episode_tasks
+from localnav_ros.paths import CONFIG_DIR
 
-ABLATION_FILE = Path(__file__).resolve().parents[2] / "config" / "training" / "ablation.yaml"
+ABLATION_FILE = CONFIG_DIR / "training" / "ablation.yaml"
 
 
 def add_parser(subparsers: argparse._SubParsersAction) -> None:
@@ -37,7 +31,7 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
     tasks = parser.add_subparsers(dest="task", required=True)
     objectnav = tasks.add_parser("objectnav", help="ObjectNav episodes of the test split through the whole graph")
     add_run_arguments(objectnav)
-    objectnav.add_argument("--episodes", type=int, default=100)
+    objectnav.add_argument("--episodes", type=positive_int, default=100)
     objectnav.add_argument("--split", choices=("train", "val", "test"), default="test")
     objectnav.set_defaults(run=run_objectnav)
     ablation = tasks.add_parser("ablation", help="the paper's ablation and profile tables over configurations")
@@ -45,7 +39,7 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
     ablation.add_argument("--out", type=Path, default=Path("out/ablation"), help="results, one folder per row")
     ablation.add_argument("--rows", nargs="+", metavar="NAME", help="evaluate only these rows (default: all)")
     ablation.add_argument("--shard", default="0/1", metavar="K/N", help="evaluate episodes K, K+N, ... of each row")
-    ablation.add_argument("--episodes", type=int, help="override the file's episode count")
+    ablation.add_argument("--episodes", type=positive_int, help="override the file's episode count")
     ablation.add_argument("--table-only", action="store_true", help="evaluate nothing; render what is on disk")
     ablation.add_argument("--format", choices=("markdown", "tsv"), default="markdown")
     ablation.set_defaults(run=run_ablation)
@@ -66,19 +60,13 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
 def run_objectnav(args: argparse.Namespace) -> int:
     tasks = episode_tasks(args.split, args.episodes, args.seed)
     content = run_tasks(tasks, run_config(args, args.platform or "handheld"), args.out, args.rerun)
-    print_summary(content, args.out)
+    print(summary_table(content, args.out))
     return 0
 
 
 def run_ablation(args: argparse.Namespace) -> int:
-    from localnav_ros.training import (
-        TrainingError,
-        ablation_tables,
-        load_ablation,
-        missing_artifacts,
-        parse_shard,
-        shard_dir,
-    )
+    from localnav_ros.training import TrainingError, ablation_tables, load_ablation, parse_shard
+    from localnav_ros.training.ablation import evaluate_rows
 
     try:
         config = load_ablation(args.config)
@@ -92,21 +80,8 @@ def run_ablation(args: argparse.Namespace) -> int:
         print(f"localnav eval ablation: {exc}", file=sys.stderr)
         return 2
     if not args.table_only:
-        tasks = episode_tasks(config.split, config.episodes, config.seed, config.episodes_per_home)[shard[0]::shard[1]]
-        for row in config.rows:
-            out = shard_dir(args.out, row, shard)
-            if (args.rows and row.name not in args.rows) or (out / "summary.json").is_file():
-                continue
-            missing = missing_artifacts(row)
-            if missing:
-                print(f"row {row.name}: skipped, {missing} not there yet (config/training/README.md makes them)")
-                continue
-            print(f"row {row.name}: {len(tasks)} episodes into {out}")
-            row_config = RunConfig(
-                mode=config.mode, decider=decider_overrides(row.backend, row.model_path, row.lora_path),
-                navigator={"max_queries": config.max_queries}, max_leg_s=config.max_leg_s, seed=config.seed,
-            )
-            run_tasks(tasks, row_config, out)
+        for line in evaluate_rows(config, args.out, tuple(args.rows or ()), shard):
+            print(line)
     try:
         tables, left_out = ablation_tables(config, args.out, args.format)
     except TrainingError as exc:
@@ -121,10 +96,9 @@ def run_ablation(args: argparse.Namespace) -> int:
 
 
 def run_decisions(args: argparse.Namespace) -> int:
-    from localnav_ros.commands.train import parse_decider_params
-    from localnav_ros.decider import DeciderError, config_from_parameters, make_backend
+    from localnav_ros.decider import DeciderConfig, DeciderError, make_backend
     from localnav_ros.runtime.errors import RuntimeGraphError
-    from localnav_ros.runtime.parameters import coerce, load_parameter_file, parameters_for
+    from localnav_ros.runtime.parameters import declare_config, load_parameter_file, parameters_for
     from localnav_ros.training import TrainingError, load_traces
     from localnav_ros.training.agreement import agreement_table, decision_agreement
 
@@ -136,9 +110,9 @@ def run_decisions(args: argparse.Namespace) -> int:
 
         def declare(name: str, default: object) -> object:
             declared.add(name)
-            return coerce(name, values.get(name, default), default)
+            return values.get(name, default)  # declare_config checks the type against the default
 
-        config = config_from_parameters(declare)
+        config = declare_config(declare, DeciderConfig)
         unknown = sorted(set(overrides) - declared)
         if unknown:
             raise DeciderError(f"no vlm_decider parameters {unknown}")

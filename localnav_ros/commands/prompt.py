@@ -21,8 +21,8 @@ from localnav_ros.prompting import (
     smollm2_gguf_path,
 )
 from localnav_ros.scene_graph.errors import SceneGraphError
-from localnav_ros.scene_graph.labelspace import load_labelspace
 from localnav_ros.scene_graph.spark_io import load_scene_graph
+from localnav_ros.vocab import load_labelspace
 
 
 def add_parser(subparsers: argparse._SubParsersAction) -> None:

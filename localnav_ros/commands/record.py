@@ -6,8 +6,8 @@ import argparse
 from pathlib import Path
 
 from localnav_ros.bags import summarize
-from localnav_ros.closedloop.recording import RecordingConfig, record_scenario
-from localnav_ros.closedloop.scenarios import scenario
+from localnav_ros.harness.recording import RecordingConfig, record_scenario
+from localnav_ros.harness.scenarios import scenario
 
 
 def add_parser(subparsers: argparse._SubParsersAction) -> None:

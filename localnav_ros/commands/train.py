@@ -1,4 +1,4 @@
-"""`localnav train traces|sft|rl|export|import-adapter|quantize`: the training pipeline's stages.
+"""`localnav train traces|sft|rl|export|import-adapter|quantize|sru|sru-export`: the training pipelines' stages.
 
 Each verb reads a YAML config from config/training/ (fields override by name), runs one
 stage of localnav_ros.training and writes into --out with provenance. `traces` has no YAML:
@@ -13,17 +13,21 @@ import importlib
 import json
 import logging
 import sys
+import time
+from dataclasses import replace
 from pathlib import Path
 from typing import Any
 
+from localnav_ros.commands.options import parse_decider_params
 from localnav_ros.decider.factory import BACKEND_FACTORIES
+from localnav_ros.paths import CONFIG_DIR
 from localnav_ros.training.errors import TrainingError
 
 __all__ = ["add_parser", "main", "run"]
 
 logger = logging.getLogger(__name__)
 
-CONFIG_DIR = Path(__file__).resolve().parents[2] / "config" / "training"
+TRAINING_CONFIG_DIR = CONFIG_DIR / "training"
 
 
 def add_parser(subparsers: argparse._SubParsersAction) -> None:
@@ -53,7 +57,7 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
         "--traces", type=Path, nargs="+", required=True,
         help="trace folders or a public SFT set's JSONL; several are trained on as one set",
     )
-    sft.add_argument("--config", type=Path, default=CONFIG_DIR / "sft_cpu.yaml")
+    sft.add_argument("--config", type=Path, default=TRAINING_CONFIG_DIR / "sft_cpu.yaml")
     sft.add_argument(
         "--column-map", default="", help="source=field pairs, e.g. question=prompt_text,answer=response_text",
     )
@@ -65,8 +69,8 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
         "--env", default="localnav_ros.training.sim_env:new_episode",
         help="MODULE:FUNCTION, a factory seed -> BranchingEnv (default: the simulator's train-split episodes)",
     )
-    rl.add_argument("--config", type=Path, default=CONFIG_DIR / "rl_cpu.yaml")
-    rl.add_argument("--reward", type=Path, default=CONFIG_DIR / "reward.yaml")
+    rl.add_argument("--config", type=Path, default=TRAINING_CONFIG_DIR / "rl_cpu.yaml")
+    rl.add_argument("--reward", type=Path, default=TRAINING_CONFIG_DIR / "reward.yaml")
     rl.add_argument("--steps", type=int, default=None, help="override the config's steps")
     rl.add_argument("--out", type=Path, required=True)
 
@@ -93,12 +97,25 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
         "--traces", type=Path, required=True, help="trace folder; its validation homes give the held-out prompts",
     )
     quantize.add_argument("--tokenizer", default="embedded", help="base whose chat template formats the prompts")
-    quantize.add_argument("--config", type=Path, default=CONFIG_DIR / "quantize.yaml")
+    quantize.add_argument("--config", type=Path, default=TRAINING_CONFIG_DIR / "quantize.yaml")
     quantize.add_argument(
         "--validation-fraction", type=float, default=0.1, help="as in the SFT config, so the prompts are held out",
     )
     quantize.add_argument("--seed", type=int, default=0, help="as in the SFT config")
     quantize.add_argument("--out", type=Path, required=True)
+
+    sru = verbs.add_parser("sru", help="the SRU point-goal planner in the simulator (VAE, then DAgger imitation)")
+    sru.add_argument("--out", type=Path, help="checkpoint path (default: the shipped weights)")
+    sru.add_argument("--seed", type=int, help="default: the training config's (the shipped weights' seed)")
+    sru.add_argument("--quick", action="store_true", help="tiny smoke run; never overwrites the shipped weights")
+
+    sru_export = verbs.add_parser(
+        "sru-export", help="an SRU checkpoint as ONNX, to run the planner on onnxruntime without torch",
+        description="Export an SRU checkpoint (.pt) to one ONNX graph (depth 1x1x40x64, state 1x16, h, c -> "
+                    "command 1x3, h, c) and check it against torch. Point the sru_planner's weights_path at "
+                    "the .onnx file to run the planner on onnxruntime.")
+    sru_export.add_argument("--weights", type=Path, help="checkpoint to export (default: the shipped weights)")
+    sru_export.add_argument("--out", type=Path, required=True, help="the .onnx file to write")
 
     parser.set_defaults(run=run)
 
@@ -141,20 +158,6 @@ def run(args: argparse.Namespace) -> int:
     except TrainingError as error:
         print(f"error: {error}", file=sys.stderr)
         return 1
-
-
-def parse_decider_params(pairs: list[str]) -> dict[str, Any]:
-    """['a.b=1', 'c=x'] -> {'a.b': 1, 'c': 'x'}, values read as YAML so numbers stay numbers.
-
-    Raises:
-        TrainingError: for a pair without '='.
-    """
-    import yaml
-
-    bad = [p for p in pairs if "=" not in p]
-    if bad:
-        raise TrainingError(f"--decider-param {bad} lack '='; write KEY=VALUE, e.g. openai.model=gpt-4o-mini")
-    return {key.strip(): yaml.safe_load(value) for key, value in (p.split("=", 1) for p in pairs)}
 
 
 def run_traces(args: argparse.Namespace, cache_dir: Path) -> int:
@@ -253,6 +256,40 @@ def run_quantize_verb(args: argparse.Namespace, cache_dir: Path) -> int:
     return 0
 
 
+def run_sru_verb(args: argparse.Namespace, cache_dir: Path) -> int:
+    """`train sru` (the shipped weights take about 30 min on one CPU core; --quick about a minute)."""
+    from localnav_ros.planner.model import DEFAULT_WEIGHTS
+    from localnav_ros.training.sru.train import QUICK, TrainConfig, train_to_checkpoint
+
+    out = args.out or DEFAULT_WEIGHTS
+    if args.quick and out.resolve() == DEFAULT_WEIGHTS.resolve():
+        raise TrainingError("--quick needs --out elsewhere than the shipped weights")
+    config = TrainConfig() if args.seed is None else TrainConfig(seed=args.seed)
+    config = replace(config, **(QUICK if args.quick else {}))
+    t0 = time.monotonic()
+    result = train_to_checkpoint(config, out)
+    print(f"wrote {out} ({out.stat().st_size / 1e6:.2f} MB): {result.steps} gradient steps on "
+          f"{result.frames} frames, rollout success per round {[round(s, 2) for s in result.round_success]}, "
+          f"{time.monotonic() - t0:.0f} s")
+    return 0
+
+
+def run_sru_export_verb(args: argparse.Namespace, cache_dir: Path) -> int:
+    """`train sru-export`."""
+    from localnav_ros.planner.model import DEFAULT_WEIGHTS
+    from localnav_ros.training.sru.export import CHECK_STEPS, export_onnx
+
+    if args.out.suffix != ".onnx":
+        raise TrainingError(f"--out {args.out} must end in .onnx: the planner picks onnxruntime by the suffix")
+    weights = args.weights or DEFAULT_WEIGHTS
+    for name in ("onnxscript", "onnx_ir"):  # the exporter logs each of its graph passes at INFO
+        logging.getLogger(name).setLevel(logging.WARNING)
+    result = export_onnx(weights, args.out)
+    print(f"wrote {result.path} ({result.megabytes:.2f} MB) from {weights}: onnxruntime and torch differ by at most "
+          f"{result.max_abs_difference:.1e} over {CHECK_STEPS} steps")
+    return 0
+
+
 VERBS = {
     "traces": run_traces,
     "sft": run_sft_verb,
@@ -260,6 +297,8 @@ VERBS = {
     "export": run_export_verb,
     "import-adapter": run_import_verb,
     "quantize": run_quantize_verb,
+    "sru": run_sru_verb,
+    "sru-export": run_sru_export_verb,
 }
 
 

@@ -17,21 +17,11 @@ from localnav_ros.decider.errors import DeciderError
 from localnav_ros.decider.factory import BACKEND_FACTORIES, make_backend
 from localnav_ros.decider.gbnf import Grammar, check_gbnf, worst_case_bytes
 from localnav_ros.decider.grammar import ResponseFormat, ResponseGrammar, build_grammar
-from localnav_ros.decider.parameters import config_from_parameters
 from localnav_ros.decider.parser import ParsedAnswer, parse_answer
-from localnav_ros.decider.prompt_io import decision_input, decision_message
 from localnav_ros.decider.replay_backend import RecordedAnswer, read_trace, write_trace
-from localnav_ros.decider.types import (
-    ACTIONS,
-    Backend,
-    DecisionInput,
-    DecisionResult,
-    result_from_text,
-    seed_for_request,
-)
+from localnav_ros.decider.types import Backend, DecisionInput, DecisionResult, result_from_text, seed_for_request
 
 __all__ = [
-    "ACTIONS",
     "BACKEND_FACTORIES",
     "Backend",
     "DeciderConfig",
@@ -49,9 +39,6 @@ __all__ = [
     "SamplingConfig",
     "build_grammar",
     "check_gbnf",
-    "config_from_parameters",
-    "decision_input",
-    "decision_message",
     "make_backend",
     "parse_answer",
     "read_trace",

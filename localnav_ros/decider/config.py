@@ -6,8 +6,11 @@ environment except the OpenAI backend's API key, whose variable name is configur
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 
+from localnav_ros.checks import check_range
+from localnav_ros.decider.errors import DeciderError
 from localnav_ros.decider.grammar import ResponseFormat
 
 __all__ = [
@@ -39,6 +42,13 @@ class SamplingConfig:
     min_p: float = 0.0
     repeat_penalty: float = 1.0
 
+    def __post_init__(self) -> None:
+        check_range("sampling.temperature", self.temperature, 0.0, error=DeciderError)
+        check_range("sampling.top_p", self.top_p, 0.0, 1.0, low_open=True, error=DeciderError)
+        check_range("sampling.top_k", self.top_k, 0, error=DeciderError)
+        check_range("sampling.min_p", self.min_p, 0.0, 1.0, error=DeciderError)
+        check_range("sampling.repeat_penalty", self.repeat_penalty, 0.0, low_open=True, error=DeciderError)
+
 
 EMBEDDED_ADAPTER = "embedded"
 
@@ -55,7 +65,16 @@ class LlamaCppConfig:
         lora_scale: Adapter strength.
         mmproj_path: Optional multimodal projector GGUF; images are sent only with one.
         n_ctx: Context window in tokens (prompt plus answer).
-        n_threads: CPU threads; 0 lets llama.cpp choose.
+        n_threads: CPU threads for prompt evaluation and generation; 0 lets llama-cpp-python choose
+            (half the cores for generation, all of them for the prompt).
+        n_batch: Prompt tokens evaluated per llama_decode call (llama.cpp's default 512). Pinned
+            with n_threads in regression runs: both can change the order of floating-point sums.
+        n_gpu_layers: Layers offloaded to the GPU: -1 all of them (llama.cpp's -ngl -1), 0 none.
+            Only a build with a GPU backend that sees a GPU offloads; elsewhere 0 is used, so the
+            default runs unchanged on the CPU-only development machines.
+        flash_attn: llama.cpp's flash attention (on the GPU it saves KV-cache memory and time);
+            off by default, as llama-cpp-python has it, because it changes the arithmetic and so
+            the tokens the regression runs expect.
         reuse_prefix: Keep the KV cache of the unchanged prompt prefix between decisions.
         use_extra_bufts: llama.cpp's weight-repacking buffers; off by default because
             quantized GGUFs crash in llama_decode with them on some CPUs.
@@ -67,8 +86,18 @@ class LlamaCppConfig:
     mmproj_path: str = ""
     n_ctx: int = 4096
     n_threads: int = 0
+    n_batch: int = 512
+    n_gpu_layers: int = -1
+    flash_attn: bool = False
     reuse_prefix: bool = True
     use_extra_bufts: bool = False
+
+    def __post_init__(self) -> None:
+        check_range("llama_cpp.lora_scale", self.lora_scale, -math.inf, error=DeciderError)
+        check_range("llama_cpp.n_ctx", self.n_ctx, 1, error=DeciderError)
+        check_range("llama_cpp.n_threads", self.n_threads, 0, error=DeciderError)
+        check_range("llama_cpp.n_batch", self.n_batch, 1, error=DeciderError)
+        check_range("llama_cpp.n_gpu_layers", self.n_gpu_layers, -1, error=DeciderError)
 
 
 @dataclass(frozen=True)
@@ -93,6 +122,11 @@ class OpenAIConfig:
     max_retries: int = 3
     backoff_s: float = 1.0
     llama_cpp_extensions: bool = False
+
+    def __post_init__(self) -> None:
+        check_range("openai.timeout_s", self.timeout_s, 0.0, low_open=True, error=DeciderError)
+        check_range("openai.max_retries", self.max_retries, 0, error=DeciderError)
+        check_range("openai.backoff_s", self.backoff_s, 0.0, error=DeciderError)
 
 
 @dataclass(frozen=True)

@@ -16,6 +16,7 @@ from dataclasses import dataclass
 
 from localnav_ros.decider.errors import DeciderError
 from localnav_ros.decider.gbnf import check_gbnf, worst_case_bytes
+from localnav_ros.vocab import ARGUMENT_FREE_ACTIONS
 
 __all__ = ["ResponseFormat", "ResponseGrammar", "build_grammar"]
 
@@ -104,7 +105,7 @@ def build_grammar(
         actions.append("explore")
         rules.append('explore ::= "explore(" room-id ")"')
         rules.append(_id_rule("room-id", room_ids))
-    actions += ['"find_new_rooms()"', '"done()"']
+    actions += [f'"{action}()"' for action in ARGUMENT_FREE_ACTIONS]
     rules.insert(0, "action ::= " + " | ".join(actions))
     if response.chain_of_thought:
         root = (

@@ -13,11 +13,11 @@ from __future__ import annotations
 import logging
 from typing import Any
 
+from localnav_ros.decider.chat import build_messages
 from localnav_ros.decider.config import LlamaCppConfig, SamplingConfig
 from localnav_ros.decider.errors import DeciderError
 from localnav_ros.decider.grammar import ResponseFormat, ResponseGrammar, build_grammar
 from localnav_ros.decider.llama_loading import load_llama
-from localnav_ros.decider.messages import build_messages
 from localnav_ros.decider.types import DecisionInput, DecisionResult, result_from_text
 
 __all__ = ["LlamaCppBackend"]

@@ -15,6 +15,8 @@ import re
 from collections.abc import Collection
 from dataclasses import dataclass
 
+from localnav_ros.vocab import ARGUMENT_FREE_ACTIONS
+
 __all__ = ["ParsedAnswer", "parse_answer"]
 
 _CALL_START = re.compile(r"\s*([A-Za-z_]+)\s*\(")
@@ -83,7 +85,7 @@ def _parse_action(
         return "", "", f"ACTION {content[:80]!r} has unbalanced parentheses"
     # The first call counts; text after it (a missing closing tag's junk) is ignored.
     verb, argument_text = call.group(1).lower(), content[call.end() : end - 1]
-    if verb in ("find_new_rooms", "done"):
+    if verb in ARGUMENT_FREE_ACTIONS:
         if argument_text.strip():
             return "", "", f"{verb}() takes no argument, got {argument_text.strip()!r}"
         return verb, "", ""

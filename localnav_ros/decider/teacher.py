@@ -24,7 +24,8 @@ from dataclasses import dataclass
 from localnav_ros.decider.config import TeacherConfig
 from localnav_ros.decider.prompt_view import PromptView, read_prompt
 from localnav_ros.decider.types import DecisionInput, DecisionResult, result_from_text, seed_for_request
-from localnav_ros.prompting import NAMED_COLOURS_RGB, goal_colour
+from localnav_ros.prompting import goal_colour
+from localnav_ros.vocab import NAMED_COLOURS_RGB
 
 # Room type -> objects that reveal it (common sense, independent of the simulator's generator).
 ROOM_CUES: dict[str, tuple[str, ...]] = {
@@ -179,7 +180,7 @@ class TeacherBackend:
     name = "teacher"
 
     def __init__(self, config: TeacherConfig = TeacherConfig(), labels: set[str] | None = None) -> None:
-        from localnav_ros.scene_graph.labelspace import load_labelspace
+        from localnav_ros.vocab import load_labelspace
 
         self._config = config
         self._labels = set(labels) if labels is not None else set(load_labelspace().names.values())

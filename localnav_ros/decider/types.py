@@ -15,17 +15,12 @@ import numpy as np
 from localnav_ros.decider.parser import parse_answer
 
 __all__ = [
-    "ACTIONS",
     "Backend",
     "DecisionInput",
     "DecisionResult",
     "result_from_text",
     "seed_for_request",
 ]
-
-#: The paper's action space, in the spelling the Decision message carries.
-ACTIONS: tuple[str, ...] = ("navigate", "explore", "find_new_rooms", "done")
-
 
 @dataclass(frozen=True)
 class DecisionInput:

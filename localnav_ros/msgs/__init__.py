@@ -13,11 +13,9 @@ from localnav_ros.msgs.convert import (
 )
 from localnav_ros.msgs.errors import MsgError
 from localnav_ros.msgs.factory import deserialize, make, msg_type, serialize, typename_of
-from localnav_ros.msgs.typestore import SCHEMA_ROOT, TYPESTORE, build_typestore, rihs01, schema_files
+from localnav_ros.msgs.typestore import build_typestore, rihs01, schema_files, typestore
 
 __all__ = [
-    "SCHEMA_ROOT",
-    "TYPESTORE",
     "MsgError",
     "build_typestore",
     "depth_to_metres",
@@ -36,4 +34,5 @@ __all__ = [
     "serialize",
     "stamp_to_ns",
     "typename_of",
+    "typestore",
 ]

@@ -14,7 +14,7 @@ import numpy as np
 from rosbags.typesys.store import Typestore
 
 from localnav_ros.msgs.errors import MsgError
-from localnav_ros.msgs.typestore import TYPESTORE
+from localnav_ros.msgs.typestore import typestore
 
 # Nodetype values of rosbags' field definitions.
 _BASE, _NAME, _ARRAY, _SEQUENCE = 1, 2, 3, 4
@@ -44,11 +44,12 @@ def _default(nodetype: int, detail: Any, store: Typestore) -> Any:
     return []
 
 
-def make(typename: str, *, store: Typestore = TYPESTORE, **fields: Any) -> Any:
+def make(typename: str, *, store: Typestore | None = None, **fields: Any) -> Any:
     """A message of typename with the given fields and defaults for the rest.
 
     Raises MsgError for an unknown type or a field the type does not have.
     """
+    store = store or typestore()
     try:
         _, fielddefs = store.fielddefs[typename]
     except KeyError:
@@ -64,8 +65,9 @@ def make(typename: str, *, store: Typestore = TYPESTORE, **fields: Any) -> Any:
     return store.types[typename](**values)
 
 
-def msg_type(typename: str, store: Typestore = TYPESTORE) -> type:
+def msg_type(typename: str, store: Typestore | None = None) -> type:
     """The rosbags class of typename (for isinstance checks and constants)."""
+    store = store or typestore()
     try:
         return store.types[typename]
     except KeyError:
@@ -77,13 +79,15 @@ def typename_of(msg: Any) -> str:
     return msg.__msgtype__
 
 
-def serialize(msg: Any, typename: str | None = None, store: Typestore = TYPESTORE) -> bytes:
+def serialize(msg: Any, typename: str | None = None, store: Typestore | None = None) -> bytes:
     """CDR bytes of a message, as rclpy and rosbag2 store them."""
+    store = store or typestore()
     return bytes(store.serialize_cdr(msg, typename or typename_of(msg)))
 
 
-def deserialize(data: bytes | memoryview, typename: str, store: Typestore = TYPESTORE) -> Any:
+def deserialize(data: bytes | memoryview, typename: str, store: Typestore | None = None) -> Any:
     """A message from CDR bytes; raises MsgError naming the type when the bytes do not fit."""
+    store = store or typestore()
     try:
         return store.deserialize_cdr(data, typename)
     except KeyError:

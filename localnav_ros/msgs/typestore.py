@@ -7,15 +7,14 @@ here is byte-compatible with one from rclpy.
 
 from __future__ import annotations
 
+from functools import cache
 from pathlib import Path
 
 from rosbags.typesys import Stores, get_types_from_msg, get_typestore
 from rosbags.typesys.store import Typestore
 
 from localnav_ros.msgs.errors import MsgError
-
-SCHEMA_ROOT = Path(__file__).resolve().parents[2] / "msg_schemas"
-"""Where the interface packages live (localnav_msgs, hydra_msgs, unitree_api)."""
+from localnav_ros.paths import SCHEMA_ROOT
 
 
 def schema_files(root: Path = SCHEMA_ROOT) -> dict[str, str]:
@@ -38,12 +37,16 @@ def build_typestore(root: Path = SCHEMA_ROOT) -> Typestore:
     return store
 
 
-TYPESTORE = build_typestore()
-"""The process-wide typestore; register a bag's own types on a copy, never here."""
+@cache
+def typestore() -> Typestore:
+    """The process-wide typestore, built on first use (so importing reads no file); register a
+    bag's own types on a copy, never here."""
+    return build_typestore()
 
 
-def rihs01(typename: str, store: Typestore = TYPESTORE) -> str:
+def rihs01(typename: str, store: Typestore | None = None) -> str:
     """The RIHS01 type hash ROS 2 Jazzy puts into type descriptions and bags."""
+    store = store or typestore()
     if typename not in store.fielddefs:
         raise MsgError(f"unknown message type {typename!r}; is its .msg file in msg_schemas/?")
     return store.hash_rihs01(typename)

@@ -5,11 +5,10 @@ a ComposedPrompt. The pieces it uses (prompt_text, set_of_marks, stitch_panorama
 token counters, the FrameBuffer that pairs camera streams for the node) are public for tests, tools and the benchmark.
 """
 
-from localnav_ros.prompting.colours import NAMED_COLOURS_RGB, UNSURE, ColourConfig, goal_colour
+from localnav_ros.prompting.colours import UNSURE, ColourConfig, goal_colour
 from localnav_ros.prompting.composer import ComposedPrompt, Composer, ComposerConfig, agent_room
 from localnav_ros.prompting.errors import PromptError
 from localnav_ros.prompting.frame_buffer import FrameBuffer, FrameBufferConfig
-from localnav_ros.prompting.history import HistoryEntry, Outcome, recent_lines
 from localnav_ros.prompting.marks import CameraFrame, Mark, MarksConfig, project, room_colour, set_of_marks
 from localnav_ros.prompting.panorama import Panorama, PanoramaConfig, camera_yaw_rad, order_views, stitch_panorama
 from localnav_ros.prompting.stable_ids import IdMapping, StableIds, StableIdsConfig
@@ -18,7 +17,6 @@ from localnav_ros.prompting.tokens import LlamaTokenCounter, TokenCounter, estim
 from localnav_ros.prompting.wording import WORDINGS, PromptStyle, Wording, parse_style
 
 __all__ = [
-    "NAMED_COLOURS_RGB",
     "UNSURE",
     "WORDINGS",
     "CameraFrame",
@@ -28,13 +26,11 @@ __all__ = [
     "ComposerConfig",
     "FrameBuffer",
     "FrameBufferConfig",
-    "HistoryEntry",
     "IdMapping",
     "ImageSummary",
     "LlamaTokenCounter",
     "Mark",
     "MarksConfig",
-    "Outcome",
     "Panorama",
     "PanoramaConfig",
     "PromptError",
@@ -54,7 +50,6 @@ __all__ = [
     "parse_style",
     "project",
     "prompt_text",
-    "recent_lines",
     "room_colour",
     "room_token",
     "set_of_marks",

@@ -20,21 +20,8 @@ import numpy as np
 
 from localnav_ros.prompting.marks import CameraFrame
 from localnav_ros.scene_graph.types import ObjectNode
+from localnav_ros.vocab import NAMED_COLOURS_RGB
 
-# Reference albedos (RGB 0-255) of the colour words; the simulator paints its objects with them
-# (localnav_ros.sim.priors.COLOURS_RGB).
-NAMED_COLOURS_RGB: dict[str, tuple[int, int, int]] = {
-    "red": (200, 40, 40),
-    "blue": (40, 70, 200),
-    "green": (50, 160, 60),
-    "yellow": (230, 200, 40),
-    "white": (235, 235, 230),
-    "black": (35, 35, 35),
-    "brown": (120, 75, 40),
-    "grey": (130, 130, 135),
-    "orange": (235, 130, 30),
-    "purple": (120, 50, 150),
-}
 UNSURE = "unsure"
 
 

@@ -15,8 +15,8 @@ from dataclasses import dataclass, field, replace
 
 import numpy as np
 
+from localnav_ros.navigator.history import HistoryEntry
 from localnav_ros.prompting.colours import ColourConfig, goal_colour, name_from_counts, object_votes
-from localnav_ros.prompting.history import HistoryEntry
 from localnav_ros.prompting.marks import CameraFrame, Mark, MarksConfig, set_of_marks
 from localnav_ros.prompting.panorama import PanoramaConfig, stitch_panorama
 from localnav_ros.prompting.stable_ids import IdMapping, StableIds, StableIdsConfig

@@ -15,15 +15,12 @@ import re
 from collections.abc import Sequence
 from dataclasses import dataclass
 
-import cv2
-import numpy as np
-
+from localnav_ros.navigator.history import HistoryEntry, recent_lines
 from localnav_ros.prompting.colours import UNSURE
 from localnav_ros.prompting.errors import PromptError
-from localnav_ros.prompting.history import HistoryEntry, recent_lines
 from localnav_ros.prompting.tokens import TokenCounter, estimate_tokens
 from localnav_ros.prompting.wording import WORDINGS, PromptStyle, Wording
-from localnav_ros.scene_graph.types import ObjectNode, SceneGraph
+from localnav_ros.scene_graph.types import ObjectNode, SceneGraph, ground_distance_m
 
 
 @dataclass(frozen=True)
@@ -80,17 +77,6 @@ def object_token(obj: ObjectNode) -> str:
 def room_token(room_id: int) -> str:
     """The VLM-facing name of a room, R(id)."""
     return f"R({room_id})"
-
-
-def ground_distance_m(obj: ObjectNode, point_m: Sequence[float]) -> float:
-    """Ground-plane (x, y) distance from point_m to the object's footprint (its bounding box when
-    it has none), 0 inside it."""
-    if obj.footprint_m:
-        outline = np.asarray(obj.footprint_m, dtype=np.float32)
-        return max(0.0, -cv2.pointPolygonTest(outline, (float(point_m[0]), float(point_m[1])), True))
-    dx = max(obj.bbox_min_m[0] - point_m[0], 0.0, point_m[0] - obj.bbox_max_m[0])
-    dy = max(obj.bbox_min_m[1] - point_m[1], 0.0, point_m[1] - obj.bbox_max_m[1])
-    return math.hypot(dx, dy)
 
 
 def text_words(text: str) -> set[str]:

@@ -5,8 +5,9 @@ replay; `RclpyRuntime` (imported lazily, it needs ROS 2) runs the same node clas
 """
 
 from localnav_ros.runtime.api import LATCHED_QOS, SENSOR_QOS, Logger, Parameter, QoS, Time
+from localnav_ros.runtime.diagnostics import CallbackStats
 from localnav_ros.runtime.errors import RuntimeGraphError
-from localnav_ros.runtime.inprocess import CallbackStats, InProcessRuntime, RuntimeStats, resolve_topic
+from localnav_ros.runtime.inprocess import InProcessRuntime, RuntimeStats, resolve_topic
 from localnav_ros.runtime.node import Node
 from localnav_ros.runtime.parameters import load_parameter_file
 

@@ -8,6 +8,7 @@ node builds with `localnav_ros.msgs.make`.
 from __future__ import annotations
 
 import logging
+from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any
 
@@ -58,10 +59,16 @@ class Time:
 
 
 class Logger:
-    """A node logger with rclpy's method names, over the standard logging module."""
+    """A node logger with rclpy's method names.
 
-    def __init__(self, name: str) -> None:
-        self._log = logging.getLogger(f"localnav.{name}")
+    Messages go to log(level, message), which the node's backend provides: in-process the
+    standard logging module (logger `localnav.<node>`), under rclpy the node's rclpy logger, so
+    they reach /rosout and obey `--ros-args --log-level`. `once=True` says a message a single
+    time per node.
+    """
+
+    def __init__(self, log: Callable[[int, str], None]) -> None:
+        self._log = log
         self._said: set[str] = set()
 
     def _emit(self, level: int, message: str, once: bool) -> None:
@@ -69,7 +76,7 @@ class Logger:
             if message in self._said:
                 return
             self._said.add(message)
-        self._log.log(level, message)
+        self._log(level, message)
 
     def debug(self, message: str, *, once: bool = False) -> None:
         self._emit(logging.DEBUG, message, once)

@@ -4,15 +4,17 @@ Everything happens in timestamp order: a message published at time t is delivere
 every event already queued for t (ties break by the order they were queued), and timers fire on
 the sim clock. No thread, no wall clock: the same inputs give the same callbacks in the same
 order, so a bag replayed twice yields byte-identical outputs. A callback that raises is logged
-with its node and counted; the graph goes on.
+with its node and counted; the graph goes on. Each node's /diagnostics timer is one more timer
+on the same clock: it publishes to no subscriber in the graph, so the other callbacks keep
+their order.
 """
 
 from __future__ import annotations
 
+import difflib
 import heapq
 import itertools
 import logging
-import time
 from collections import deque
 from collections.abc import Callable
 from dataclasses import dataclass, field
@@ -20,10 +22,15 @@ from pathlib import Path
 from typing import Any
 
 from localnav_ros.runtime.api import QoS
+from localnav_ros.runtime.diagnostics import CallbackFigures, CallbackStats, run_counted
 from localnav_ros.runtime.errors import RuntimeGraphError
 from localnav_ros.runtime.parameters import coerce, load_parameter_file, parameters_for
 
 _log = logging.getLogger(__name__)
+
+
+BUILT_IN_PARAMETERS = frozenset({"use_sim_time"})
+"""Parameters every rclpy node declares itself."""
 
 
 def resolve_topic(topic: str, node_name: str = "") -> str:
@@ -31,16 +38,6 @@ def resolve_topic(topic: str, node_name: str = "") -> str:
     if topic.startswith("~"):
         return f"/{node_name}{topic[1:]}"
     return topic if topic.startswith("/") else f"/{topic}"
-
-
-@dataclass
-class CallbackStats:
-    """How often a callback ran, failed, and how long it took (wall time, for reports only)."""
-
-    calls: int = 0
-    errors: int = 0
-    seconds: float = 0.0
-    last_error: str = ""
 
 
 @dataclass
@@ -72,6 +69,7 @@ class _Timer:
     period_ns: int
     callback: Callable[[], None]
     key: str
+    label: str
     active: bool = True
 
     def cancel(self) -> None:
@@ -95,11 +93,18 @@ class _NodeBackend:
     def __init__(self, runtime: InProcessRuntime, name: str, overrides: dict[str, Any]) -> None:
         self._runtime, self._name = runtime, name
         self._values = {**parameters_for(runtime.parameter_files, name), **overrides}
+        self._own = set(runtime.parameter_files.get(name, {})) | set(overrides)
+        self.declared: set[str] = set()
         self._subscriptions: list[_Subscription] = []
         self._timers: list[_Timer] = []
 
     def declare_parameter(self, name: str, default: Any) -> Any:
+        self.declared.add(name)
         return coerce(name, self._values.get(name, default), default)
+
+    def undeclared(self) -> list[str]:
+        """Parameters given to this node by name (file section or override) that it never declared."""
+        return sorted(self._own - self.declared - BUILT_IN_PARAMETERS)
 
     def create_publisher(self, typename: str, topic: str, qos: QoS) -> _Publisher:
         return self._runtime._add_publisher(self._runtime.remap(resolve_topic(topic, self._name)), typename, qos)
@@ -111,13 +116,30 @@ class _NodeBackend:
         return sub
 
     def create_timer(self, period_s: float, callback: Callable[[], None]) -> _Timer:
-        timer = _Timer(int(round(period_s * 1e9)), callback, f"{self._name}:timer:{callback.__name__}")
+        label = f"timer {callback.__name__}"
+        timer = _Timer(int(round(period_s * 1e9)), callback, f"{self._name}:timer:{callback.__name__}", label)
         self._runtime._schedule(self._runtime.now_ns + timer.period_ns, ("timer", timer))
         self._timers.append(timer)
         return timer
 
     def now_ns(self) -> int:
         return self._runtime.now_ns
+
+    def log(self, level: int, message: str) -> None:
+        logging.getLogger(f"localnav.{self._name}").log(level, message)
+
+    def on_set_parameters(self, handler: Callable[[dict[str, Any]], str]) -> None:
+        """Nothing sets a parameter while an in-process graph runs: values come from files and
+        overrides at construction, so there is no request to hand to handler."""
+
+    def callback_figures(self) -> list[CallbackFigures]:
+        """Totals of this node's subscriptions, then timers, in creation order."""
+        stats = self._runtime.stats()
+        none = CallbackStats()
+        return [CallbackFigures.of(sub.topic, True, stats.callbacks.get(sub.key, none), stats.dropped.get(sub.key, 0))
+                for sub in self._subscriptions] + [
+                CallbackFigures.of(timer.label, False, stats.callbacks.get(timer.key, none), None)
+                for timer in self._timers]
 
     def destroy(self) -> None:
         for sub in self._subscriptions:
@@ -152,10 +174,33 @@ class InProcessRuntime:
         self._subscriptions: dict[str, list[_Subscription]] = {}
         self._publishers: dict[str, list[_Publisher]] = {}
         self._stats = RuntimeStats()
+        self._nodes: dict[str, _NodeBackend] = {}
 
     # -- graph construction -------------------------------------------------------------------
     def create_node(self, name: str, overrides: dict[str, Any]) -> _NodeBackend:
-        return _NodeBackend(self, name, overrides)
+        backend = _NodeBackend(self, name, overrides)
+        self._nodes[name] = backend
+        return backend
+
+    def check_parameters(self) -> None:
+        """Refuse parameters the graph's nodes never declared: a misspelt key in a parameter file,
+        an override or a --decider-param would otherwise be ignored without a word (rclpy ignores
+        undeclared file parameters too). Call it once the graph is built.
+
+        Raises:
+            RuntimeGraphError: naming each unknown parameter, its node and the closest declared name.
+        """
+        problems = []
+        for name, backend in self._nodes.items():
+            for key in backend.undeclared():
+                close = difflib.get_close_matches(key, sorted(backend.declared), n=1)
+                hint = f"; did you mean {close[0]!r}?" if close else ""
+                problems.append(f"node {name!r} has no parameter {key!r}{hint}")
+        declared_anywhere = set().union(*(b.declared for b in self._nodes.values())) | BUILT_IN_PARAMETERS
+        for key in sorted(set(self.parameter_files.get("/**", {})) - declared_anywhere):
+            problems.append(f"no node has the parameter {key!r} given to every node (/**)")
+        if problems:
+            raise RuntimeGraphError("unknown parameters: " + "; ".join(problems))
 
     def remap(self, topic: str) -> str:
         return self.remappings.get(topic, topic)
@@ -218,16 +263,9 @@ class InProcessRuntime:
 
     def _run(self, key: str, callback: Callable[..., None], *args: Any) -> None:
         stats = self._stats.callbacks.setdefault(key, CallbackStats())
-        stats.calls += 1
-        start = time.perf_counter()
-        try:
-            callback(*args)
-        except Exception as exc:  # the outermost callback boundary: isolate, log, count
-            stats.errors += 1
-            stats.last_error = f"{type(exc).__name__}: {exc}"
-            _log.exception("callback %s raised at t=%d ns (error %d)", key, self.now_ns, stats.errors)
-        finally:
-            stats.seconds += time.perf_counter() - start
+        error = run_counted(stats, callback, *args)
+        if error is not None:
+            _log.error("callback %s raised at t=%d ns (error %d)", key, self.now_ns, stats.errors, exc_info=error)
 
     def spin_until(self, t_ns: int) -> None:
         """Run every delivery and timer due up to and including t_ns, in order; the clock ends at t_ns."""

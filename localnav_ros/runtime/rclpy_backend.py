@@ -5,17 +5,44 @@ Node code only ever sees rosbags message objects. Subscriptions take raw CDR byt
 hand rclpy the bytes, which rclpy publishes as they are. The rclpy message classes are imported
 only to name the type to the middleware. Parameters are declared on the rclpy node, so
 `--ros-args --params-file` and `ros2 param` work as usual.
+
+What this adds to a plain rclpy node, so that a node behaves on the robot as it does in-process:
+
+- every callback runs through `diagnostics.run_counted`: an exception is counted, logged with the
+  node, the callback and a traceback, and the node goes on (rclpy's executor would end the
+  process), and the counts feed the node's /diagnostics;
+- the project's Python logging (`localnav_ros.*`) and each node's Logger write to the node's
+  rclpy logger, so to /rosout, at the level `--ros-args --log-level` sets;
+- a parameter change (`ros2 param set`) is refused with the reason unless the node declared the
+  parameter with `on_change` (Node._on_set_parameters);
+- `run_node` handles SIGINT and SIGTERM itself and calls the node's destroy_node() before the
+  rclpy context shuts down, so a node's last message (the A2-W bridge's StopMove) still goes
+  out. rclpy's own signal handler shuts every context down from its signal thread first, and
+  `Context.on_shutdown` callbacks run only after that, too late to publish.
 """
 
 from __future__ import annotations
 
 import importlib
-from collections.abc import Callable
+import logging
+import signal
+import threading
+import traceback
+from collections.abc import Callable, Iterator
+from contextlib import contextmanager
+from dataclasses import dataclass, field
 from typing import Any
 
 from localnav_ros.msgs import deserialize, serialize
 from localnav_ros.runtime.api import QoS
+from localnav_ros.runtime.diagnostics import CallbackFigures, CallbackStats, run_counted
 from localnav_ros.runtime.errors import RuntimeGraphError
+
+SPIN_PERIOD_S = 0.1
+"""Longest wait for work in one spin before the loop looks for a stop request (SIGINT, SIGTERM):
+Python runs a signal handler only between bytecodes, never inside rcl's wait."""
+FORWARDED_LOGGERS = ("localnav_ros",)
+"""Python loggers whose records go to the node's rclpy logger."""
 
 
 def _import_rclpy() -> Any:
@@ -49,6 +76,48 @@ def rclpy_qos(qos: QoS) -> Any:
     )
 
 
+def log_at(logger: Any, level: int, message: str) -> None:
+    """message on an rclpy logger at the severity of a Python logging level.
+
+    One call site per severity: rclpy keys a log call by its file and line and refuses a second
+    severity from the same line ("Logger severity cannot be changed between calls").
+    """
+    if level >= logging.CRITICAL:
+        logger.fatal(message)
+    elif level >= logging.ERROR:
+        logger.error(message)
+    elif level >= logging.WARNING:
+        logger.warning(message)
+    elif level >= logging.INFO:
+        logger.info(message)
+    else:
+        logger.debug(message)
+
+
+class RclpyLogHandler(logging.Handler):
+    """Forwards Python log records to an rclpy logger, prefixed with the record's logger name."""
+
+    def __init__(self, logger: Any) -> None:
+        super().__init__()
+        self._logger = logger
+
+    def emit(self, record: logging.LogRecord) -> None:
+        try:
+            log_at(self._logger, record.levelno, f"[{record.name}] {self.format(record)}")
+        except Exception:  # a log record must never take the node down
+            self.handleError(record)
+
+
+@dataclass(eq=False)
+class _Tracked:
+    """A callback's figures: its label in /diagnostics, counts, and messages the middleware lost."""
+
+    label: str
+    is_input: bool
+    stats: CallbackStats = field(default_factory=CallbackStats)
+    dropped: int | None = 0
+
+
 class _Publisher:
     def __init__(self, publisher: Any, typename: str) -> None:
         self._publisher, self._typename = publisher, typename
@@ -59,38 +128,99 @@ class _Publisher:
 
 class _NodeBackend:
     def __init__(self, rclpy_node: Any) -> None:
-        self._node = rclpy_node
+        self.node = rclpy_node
+        self._logger = rclpy_node.get_logger()
+        self._tracked: list[_Tracked] = []
+        self._destroyed = False
 
     def declare_parameter(self, name: str, default: Any) -> Any:
-        return self._node.declare_parameter(name, default).value
+        return self.node.declare_parameter(name, default).value
 
     def create_publisher(self, typename: str, topic: str, qos: QoS) -> _Publisher:
-        return _Publisher(self._node.create_publisher(rclpy_class(typename), topic, rclpy_qos(qos)), typename)
+        return _Publisher(self.node.create_publisher(rclpy_class(typename), topic, rclpy_qos(qos)), typename)
 
     def create_subscription(self, typename: str, topic: str, callback: Callable[[Any], None], qos: QoS) -> Any:
+        from rclpy.event_handler import SubscriptionEventCallbacks, UnsupportedEventTypeError
+
+        tracked = _Tracked(topic, True)
+
         def on_bytes(data: bytes) -> None:
             callback(deserialize(data, typename))
 
-        return self._node.create_subscription(rclpy_class(typename), topic, on_bytes, rclpy_qos(qos), raw=True)
+        def on_lost(info: Any) -> None:
+            tracked.dropped = (tracked.dropped or 0) + int(info.total_count_change)
+
+        arguments = (rclpy_class(typename), topic, self._guarded(tracked, on_bytes), rclpy_qos(qos))
+        try:
+            subscription = self.node.create_subscription(
+                *arguments, raw=True, event_callbacks=SubscriptionEventCallbacks(message_lost=on_lost))
+        except UnsupportedEventTypeError:  # this middleware does not report lost messages
+            subscription = self.node.create_subscription(*arguments, raw=True)
+            tracked.dropped = None
+        tracked.label = subscription.topic_name
+        self._tracked.append(tracked)
+        return subscription
 
     def create_timer(self, period_s: float, callback: Callable[[], None]) -> Any:
-        return self._node.create_timer(period_s, callback)
+        tracked = _Tracked(f"timer {callback.__name__}", False, dropped=None)
+        self._tracked.append(tracked)
+        return self.node.create_timer(period_s, self._guarded(tracked, callback))
+
+    def _guarded(self, tracked: _Tracked, callback: Callable[..., None]) -> Callable[..., None]:
+        """callback counted and isolated: an exception is logged with its context, not raised into rclpy."""
+
+        def run(*args: Any) -> None:
+            error = run_counted(tracked.stats, callback, *args)
+            if error is not None:
+                self._logger.error(f"callback on {tracked.label} raised (error {tracked.stats.errors} so far); "
+                                   f"the node goes on:\n{''.join(traceback.format_exception(error)).rstrip()}")
+
+        return run
 
     def now_ns(self) -> int:
-        return int(self._node.get_clock().now().nanoseconds)
+        return int(self.node.get_clock().now().nanoseconds)
+
+    def log(self, level: int, message: str) -> None:
+        log_at(self._logger, level, message)
+
+    def on_set_parameters(self, handler: Callable[[dict[str, Any]], str]) -> None:
+        """Answer every parameter set request with handler's verdict.
+
+        rclpy also calls this while a parameter is being declared (it is not on the node yet):
+        that is no change to judge.
+        """
+        from rcl_interfaces.msg import SetParametersResult
+
+        def on_set(parameters: list[Any]) -> Any:
+            changes = {p.name: p.value for p in parameters if self.node.has_parameter(p.name)}
+            reason = handler(changes) if changes else ""
+            return SetParametersResult(successful=not reason, reason=reason)
+
+        self.node.add_on_set_parameters_callback(on_set)
+
+    def callback_figures(self) -> list[CallbackFigures]:
+        return [CallbackFigures.of(t.label, t.is_input, t.stats, t.dropped) for t in self._tracked]
 
     def destroy(self) -> None:
-        self._node.destroy_node()
+        """Destroy the rclpy node once (a node's destroy_node and the runtime's shutdown both ask)."""
+        if not self._destroyed:
+            self._destroyed = True
+            self.node.destroy_node()
 
 
 class RclpyRuntime:
-    """Creates real rclpy nodes for our Node classes and spins them."""
+    """Creates real rclpy nodes for our Node classes, spins them, and shuts down in order."""
 
     def __init__(self, args: list[str] | None = None) -> None:
         self._rclpy = _import_rclpy()
         if not self._rclpy.ok():
-            self._rclpy.init(args=args)
-        self._nodes: list[Any] = []
+            from rclpy.signals import SignalHandlerOptions
+
+            # No rclpy signal handler: it would shut the context down before destroy_node ran.
+            self._rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
+        self._backends: list[_NodeBackend] = []
+        self._log_handler: RclpyLogHandler | None = None
+        self._log_levels: dict[str, int] = {}
 
     def create_node(self, name: str, overrides: dict[str, Any]) -> _NodeBackend:
         from rclpy.parameter import Parameter
@@ -98,30 +228,82 @@ class RclpyRuntime:
         node = self._rclpy.create_node(
             name, parameter_overrides=[Parameter(k, value=v) for k, v in overrides.items()]
         )
-        self._nodes.append(node)
-        return _NodeBackend(node)
+        backend = _NodeBackend(node)
+        self._backends.append(backend)
+        if self._log_handler is None:
+            self._forward_python_logging(node.get_logger())
+        return backend
 
-    def spin(self) -> None:
-        """Spin every node until shutdown (Ctrl-C)."""
+    def _forward_python_logging(self, rclpy_logger: Any) -> None:
+        """Send the project's Python log records to rclpy_logger, at its level.
+
+        rcutils and Python number the severities alike (DEBUG 10 ... FATAL/CRITICAL 50), so the
+        rclpy logger's effective level (`--ros-args --log-level`) is the Python level too.
+        """
+        self._log_handler = RclpyLogHandler(rclpy_logger)
+        for name in FORWARDED_LOGGERS:
+            python_logger = logging.getLogger(name)
+            self._log_levels[name] = python_logger.level
+            python_logger.addHandler(self._log_handler)
+            python_logger.setLevel(int(rclpy_logger.get_effective_level()))
+
+    def spin(self, stop: threading.Event) -> None:
+        """Spin every node until stop is set (SIGINT, SIGTERM), the context shuts down or a
+        KeyboardInterrupt comes from elsewhere (a SIGINT handler other than ours): each is a stop."""
         from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 
         executor = SingleThreadedExecutor()
-        for node in self._nodes:
-            executor.add_node(node)
+        for backend in self._backends:
+            executor.add_node(backend.node)
         try:
-            executor.spin()
+            while not stop.is_set() and self._rclpy.ok():
+                executor.spin_once(timeout_sec=SPIN_PERIOD_S)
         except (KeyboardInterrupt, ExternalShutdownException):
             pass
         finally:
             executor.shutdown()
-            for node in self._nodes:
-                node.destroy_node()
-            if self._rclpy.ok():
-                self._rclpy.shutdown()
+
+    def shutdown(self) -> None:
+        """Destroy what is left of the rclpy nodes, stop forwarding logs, shut the context down."""
+        for backend in self._backends:
+            backend.destroy()
+        if self._log_handler is not None:
+            for name, level in self._log_levels.items():
+                logging.getLogger(name).removeHandler(self._log_handler)
+                logging.getLogger(name).setLevel(level)
+            self._log_handler = None
+        self._rclpy.try_shutdown()
+
+
+@contextmanager
+def stop_on_signals() -> Iterator[threading.Event]:
+    """An event that SIGINT and SIGTERM set (instead of raising or killing) while the block runs.
+
+    Setting a flag, not raising KeyboardInterrupt, keeps a signal from cutting a callback or
+    destroy_node off halfway; the previous handlers are back afterwards.
+    """
+    stop = threading.Event()
+    previous = {sig: signal.signal(sig, lambda *_: stop.set()) for sig in (signal.SIGINT, signal.SIGTERM)}
+    try:
+        yield stop
+    finally:
+        for sig, handler in previous.items():
+            signal.signal(sig, handler)
 
 
 def run_node(node_class: Callable[..., Any], args: list[str] | None = None) -> None:
-    """Entry point of a node executable: build node_class on rclpy and spin it."""
+    """Entry point of a node executable: build node_class on rclpy, spin it until SIGINT or SIGTERM.
+
+    However spinning ends (a signal, an exception, the context shut down elsewhere), the node's
+    destroy_node() runs exactly once, before rclpy shuts down, then the exception (if any) goes on.
+    """
     runtime = RclpyRuntime(args)
-    node_class(runtime)
-    runtime.spin()
+    try:
+        node = node_class(runtime)
+        with stop_on_signals() as stop:
+            try:
+                runtime.spin(stop)
+            finally:
+                node.destroy_node()
+    finally:
+        runtime.shutdown()

@@ -15,8 +15,6 @@ from localnav_ros.scene_graph.config import (
 )
 from localnav_ros.scene_graph.errors import SceneGraphError
 from localnav_ros.scene_graph.frames import Frame, PinholeCamera
-from localnav_ros.scene_graph.labelspace import DEFAULT_LABELSPACE, LabelSpace, load_labelspace
-from localnav_ros.scene_graph.markers import to_marker_array
 from localnav_ros.scene_graph.spark_io import (
     from_dsg_bytes,
     from_spark_dsg,
@@ -29,7 +27,6 @@ from localnav_ros.scene_graph.sync import FrameAssembler, chain_static_transform
 from localnav_ros.scene_graph.types import Frontier, ObjectNode, PlaceNode, RoomNode, SceneGraph
 
 __all__ = [
-    "DEFAULT_LABELSPACE",
     "PAPER_FRONTIER_SPLIT_SCALE_M",
     "PAPER_MIN_FRONTIER_VOXELS",
     "PAPER_ROOM_MODULARITY_GAMMA",
@@ -38,7 +35,6 @@ __all__ = [
     "FrameAssembler",
     "FrameStatus",
     "Frontier",
-    "LabelSpace",
     "ObjectNode",
     "PinholeCamera",
     "PlaceNode",
@@ -50,10 +46,8 @@ __all__ = [
     "chain_static_transforms",
     "from_dsg_bytes",
     "from_spark_dsg",
-    "load_labelspace",
     "load_scene_graph",
     "node_symbol_values",
     "to_dsg_bytes",
-    "to_marker_array",
     "to_spark_dsg",
 ]

@@ -19,7 +19,6 @@ from localnav_ros.scene_graph.config import SceneGraphConfig
 from localnav_ros.scene_graph.errors import SceneGraphError
 from localnav_ros.scene_graph.frames import Frame
 from localnav_ros.scene_graph.frontiers import FrontierCluster, extract_frontiers
-from localnav_ros.scene_graph.labelspace import LabelSpace
 from localnav_ros.scene_graph.objects import ObjectTracker, extract_objects
 from localnav_ros.scene_graph.places import (
     PlacesGraph,
@@ -32,6 +31,7 @@ from localnav_ros.scene_graph.pose_gate import PoseGate, PoseVerdict
 from localnav_ros.scene_graph.rooms import RoomTracker, segment_rooms
 from localnav_ros.scene_graph.types import Frontier, ObjectNode, PlaceNode, RoomNode, SceneGraph
 from localnav_ros.scene_graph.voxel_map import VoxelMap
+from localnav_ros.vocab import LabelSpace
 
 logger = logging.getLogger(__name__)
 

@@ -44,7 +44,8 @@ class SceneGraphConfig:
     # is carved along it (joins rooms through doorways the depth rays only grazed). 0 disables.
     # The radius spans the blind zone in front of a hand-held camera: at 1.5 m, pitched 0.08 rad
     # down with a 69 degree vertical field of view, its rays first enter the obstacle band 0.37 m
-    # ahead; a 0.2 m column left the start on an island of places ("unreachable", "no frontier").
+    # ahead; a narrower column can leave the start on an island of places ("unreachable", "no
+    # frontier"; docs/journal.md).
     traversed_radius_m: float = 0.4
     traversed_depth_m: float = 0.45
     hit_logodds: int = 4

@@ -3,8 +3,8 @@
 An object is a connected set (26-neighbourhood, at voxel resolution) of occupied voxels whose
 fused category is an object label, merged with same-label pieces whose boxes overlap or lie within
 `object_merge_distance_m`. The default (overlap only) keeps chairs pushed against each other apart;
-clustering on 0.1 m cells instead bridged depth holes but merged neighbours (measured on the
-simulator's 9-room home: recall 0.90 against 0.95 at voxel resolution). Fewer than `min_object_voxels` voxels make no object: a few mislabelled
+clustering on 0.1 m cells instead bridged depth holes but merged neighbours, and lost recall
+(docs/journal.md). Fewer than `min_object_voxels` voxels make no object: a few mislabelled
 edge pixels do not survive the vote and the size test together.
 """
 
@@ -14,6 +14,7 @@ from dataclasses import dataclass
 
 import cv2
 import numpy as np
+
 from localnav_ros.scene_graph.config import SceneGraphConfig
 from localnav_ros.scene_graph.graph import connected_components
 from localnav_ros.scene_graph.voxel_map import VoxelMap

@@ -10,14 +10,19 @@ uses, for our graph and for real Hydra's (whose object names are ids, so pass it
 
 from __future__ import annotations
 
+import contextlib
+import json
+import os
+import sys
+from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
 from localnav_ros.scene_graph.errors import SceneGraphError
-from localnav_ros.scene_graph.labelspace import LabelSpace
 from localnav_ros.scene_graph.types import Frontier, ObjectNode, PlaceNode, RoomNode, SceneGraph
+from localnav_ros.vocab import LabelSpace
 
 OBJECTS_LAYER, PLACES_LAYER, ROOMS_LAYER, BUILDINGS_LAYER = 2, 3, 4, 5
 
@@ -204,11 +209,15 @@ def _xyz(values: Any) -> tuple[float, float, float]:
 
 def from_dsg_bytes(data: bytes, labelspace: LabelSpace | None = None) -> SceneGraph:
     """Our SceneGraph from a DsgUpdate payload (DynamicSceneGraph binary)."""
+    return from_spark_dsg(_from_binary(data), labelspace)
+
+
+def _from_binary(data: bytes) -> Any:
+    """A DynamicSceneGraph from its binary form; SceneGraphError on bytes that are none."""
     try:
-        dsg_graph = _spark().DynamicSceneGraph.from_binary(bytes(data))
+        return _spark().DynamicSceneGraph.from_binary(bytes(data))
     except Exception as error:  # spark_dsg raises bare RuntimeErrors on corrupt input
         raise SceneGraphError(f"{len(data)} bytes are not a Spark-DSG binary graph: {error}") from error
-    return from_spark_dsg(dsg_graph, labelspace)
 
 
 def load_scene_graph(path: Path | str, labelspace: LabelSpace | None = None) -> SceneGraph:
@@ -216,8 +225,48 @@ def load_scene_graph(path: Path | str, labelspace: LabelSpace | None = None) -> 
     path = Path(path)
     if not path.is_file():
         raise SceneGraphError(f"scene graph file {path} does not exist; give a Spark-DSG .json or binary file")
-    try:
-        dsg_graph = _spark().DynamicSceneGraph.load(str(path))
-    except Exception:
-        return from_dsg_bytes(path.read_bytes(), labelspace)
+    with _stdout_to_stderr():
+        dsg_graph = _load_file(path)
     return from_spark_dsg(dsg_graph, labelspace)
+
+
+def _load_file(path: Path) -> Any:
+    """A DynamicSceneGraph from a file: spark_dsg's own loader, else the file as one binary payload.
+
+    spark_dsg reads a '.json' file as JSON and nothing else, so that file's failure is said in
+    JSON terms rather than as the binary reader's (or nlohmann's) complaint.
+    """
+    try:
+        return _spark().DynamicSceneGraph.load(str(path))
+    except Exception as error:  # spark_dsg raises bare RuntimeErrors on unreadable files
+        if path.suffix == ".json":
+            raise SceneGraphError(_json_problem(path, error)) from error
+    return _from_binary(path.read_bytes())
+
+
+def _json_problem(path: Path, error: Exception) -> str:
+    """One line on why spark_dsg could not load a .json graph file: broken JSON, or JSON but no graph."""
+    try:
+        json.loads(path.read_bytes())
+    except (json.JSONDecodeError, UnicodeDecodeError) as bad:
+        return f"{path} is truncated or not JSON: {bad}"
+    reason = str(error).splitlines()[0] if str(error) else type(error).__name__
+    return f"{path} is JSON but not a Spark-DSG graph: {reason}"
+
+
+@contextlib.contextmanager
+def _stdout_to_stderr() -> Iterator[None]:
+    """Send whatever is printed on stdout, from C++ or Python, to stderr while the block runs.
+
+    spark_dsg prints warnings such as "Loading file with outdated encoding" on stdout, where they
+    would land in the output of `localnav prompt`, whose stdout must hold the prompt alone.
+    """
+    sys.stdout.flush()
+    saved = os.dup(1)
+    os.dup2(2, 1)
+    try:
+        with contextlib.redirect_stdout(sys.stderr):
+            yield
+    finally:
+        os.dup2(saved, 1)
+        os.close(saved)

@@ -5,6 +5,11 @@ that are complete: a label image with the same stamp (or none after `label_timeo
 still grows when the segmenter lags; resampled to the depth size if it differs) and an odometry
 pose within `pose_tolerance_ns`. Frames that
 cannot be completed (no camera_info, no extrinsic, no pose) are dropped and counted by reason.
+
+With `needs_map_odom` the frames are in a map frame: the odometry pose is composed with the
+newest map -> odom at or before the frame's stamp (it moves slowly and is published at any
+rate, so there is nothing to interpolate), and a frame older than every map -> odom waits like
+one without a pose, then is dropped as "no_map_odom".
 """
 
 from __future__ import annotations
@@ -15,13 +20,18 @@ import numpy as np
 
 from localnav_ros.scene_graph.frames import Frame, PinholeCamera
 
-class FrameAssembler:
-    """Buffers the latest inputs by stamp and assembles Frames in T_odom_optical."""
 
-    def __init__(self, pose_tolerance_ns: int = 50_000_000, label_timeout_ns: int = 500_000_000, history: int = 64) -> None:
+class FrameAssembler:
+    """Buffers the latest inputs by stamp and assembles Frames in T_odom_optical (T_map_optical
+    with needs_map_odom)."""
+
+    def __init__(self, pose_tolerance_ns: int = 50_000_000, label_timeout_ns: int = 500_000_000, history: int = 64,
+                 needs_map_odom: bool = False) -> None:
         self.pose_tolerance_ns = pose_tolerance_ns
         self.label_timeout_ns = label_timeout_ns
         self.history = history
+        self.needs_map_odom = needs_map_odom
+        self._map_odom: OrderedDict[int, np.ndarray] = OrderedDict()
         self.camera: PinholeCamera | None = None
         self.T_base_optical: np.ndarray | None = None
         self._poses: OrderedDict[int, np.ndarray] = OrderedDict()
@@ -32,6 +42,10 @@ class FrameAssembler:
     def add_pose(self, stamp_ns: int, T_odom_base: np.ndarray) -> None:
         """An odometry pose of the base frame (the frame the extrinsic starts from)."""
         self._put(self._poses, stamp_ns, np.asarray(T_odom_base, dtype=float))
+
+    def add_map_odom(self, stamp_ns: int, T_map_odom: np.ndarray) -> None:
+        """A map -> odom transform from /tf (used with needs_map_odom only)."""
+        self._put(self._map_odom, stamp_ns, np.asarray(T_map_odom, dtype=float))
 
     def add_labels(self, stamp_ns: int, labels: np.ndarray) -> None:
         """A category image stamped like the depth image it segments."""
@@ -69,6 +83,14 @@ class FrameAssembler:
                     self.drops["no_pose"] += 1
                     del self._depth[stamp_ns]
                 continue
+            if self.needs_map_odom:
+                T_map_odom = self._map_odom_at(stamp_ns)
+                if T_map_odom is None:
+                    if waited_ns >= self.label_timeout_ns:
+                        self.drops["no_map_odom"] += 1
+                        del self._depth[stamp_ns]
+                    continue
+                pose = T_map_odom @ pose
             depth, camera, T_base_optical = self._depth.pop(stamp_ns)
             if labels is None:
                 self.drops["no_labels"] += 1
@@ -83,6 +105,11 @@ class FrameAssembler:
         stamps = np.fromiter(self._poses.keys(), dtype=np.int64)
         nearest = int(stamps[np.argmin(np.abs(stamps - stamp_ns))])
         return self._poses[nearest] if abs(nearest - stamp_ns) <= self.pose_tolerance_ns else None
+
+    def _map_odom_at(self, stamp_ns: int) -> np.ndarray | None:
+        """The newest map -> odom stamped at or before stamp_ns, or None."""
+        earlier = [stamp for stamp in self._map_odom if stamp <= stamp_ns]
+        return self._map_odom[max(earlier)] if earlier else None
 
     def _put(self, store: OrderedDict, stamp_ns: int, value: object) -> None:
         store[int(stamp_ns)] = value

@@ -8,7 +8,12 @@ its own stable ids on top (Hydra renumbers rooms on every update).
 
 from __future__ import annotations
 
+import math
+from collections.abc import Sequence
 from dataclasses import dataclass, field
+
+import cv2
+import numpy as np
 
 Vec3 = tuple[float, float, float]
 
@@ -84,3 +89,14 @@ class SceneGraph:
     def objects_in_room(self, room_id: int | None) -> list[ObjectNode]:
         """Objects assigned to room_id (None: the unassigned ones), by id."""
         return sorted((o for o in self.objects.values() if o.room_id == room_id), key=lambda o: o.id)
+
+
+def ground_distance_m(obj: ObjectNode, point_m: Sequence[float]) -> float:
+    """Ground-plane (x, y) distance from point_m to the object's footprint (its bounding box when
+    it has none), 0 inside it."""
+    if obj.footprint_m:
+        outline = np.asarray(obj.footprint_m, dtype=np.float32)
+        return max(0.0, -cv2.pointPolygonTest(outline, (float(point_m[0]), float(point_m[1])), True))
+    dx = max(obj.bbox_min_m[0] - point_m[0], 0.0, point_m[0] - obj.bbox_max_m[0])
+    dy = max(obj.bbox_min_m[1] - point_m[1], 0.0, point_m[1] - obj.bbox_max_m[1])
+    return math.hypot(dx, dy)

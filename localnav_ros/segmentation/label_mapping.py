@@ -18,8 +18,8 @@ from pathlib import Path
 import numpy as np
 import yaml
 
-from localnav_ros.scene_graph.labelspace import LabelSpace
 from localnav_ros.segmentation.errors import SegmentationError
+from localnav_ros.vocab import LabelSpace
 
 
 def normalise_name(name: str) -> str:

@@ -18,13 +18,14 @@ from typing import Any
 
 import numpy as np
 
-from localnav_ros.scene_graph.labelspace import DEFAULT_LABELSPACE, load_labelspace
+from localnav_ros.paths import CONFIG_DIR
 from localnav_ros.segmentation.errors import SegmentationError
 from localnav_ros.segmentation.label_mapping import LabelMapping, build_label_mapping, load_mapping_table
+from localnav_ros.vocab import DEFAULT_LABELSPACE, load_labelspace
 
 _log = logging.getLogger(__name__)
 
-DEFAULT_MAPPING = DEFAULT_LABELSPACE.parents[1] / "segmentation" / "ade20k_to_mpcat40.yaml"
+DEFAULT_MAPPING = CONFIG_DIR / "segmentation" / "ade20k_to_mpcat40.yaml"
 """The ADE20K -> mpcat40 table, for the ADE20K-trained Mask2Former checkpoints."""
 
 

@@ -16,7 +16,6 @@ from localnav_ros.sim.agents import (
 )
 from localnav_ros.sim.boxes import Box
 from localnav_ros.sim.camera import ZED2I_640X360, ZED2I_VGA, CameraIntrinsics, ZedDepthModel
-from localnav_ros.sim.episode_run import EpisodeRun
 from localnav_ros.sim.episodes import (
     SPLIT_HOME_SEEDS,
     STRICT_SUCCESS_DISTANCE_M,
@@ -47,7 +46,6 @@ from localnav_ros.sim.loaders import (
     load_mesh_scene,
 )
 from localnav_ros.sim.metrics import EpisodeMetrics, aggregate, count_repeats, episode_metrics, spl, summary
-from localnav_ros.sim.navgrid import NavGrid, path_length_m
 from localnav_ros.sim.odometry import NO_DRIFT, OdomSample, VioConfig, VioOdometry
 from localnav_ros.sim.render import LineOfSight, RenderedFrame, Renderer
 from localnav_ros.sim.routes import floor_grids, plan_route, route_length_m
@@ -64,7 +62,6 @@ __all__ = [
     "CameraIntrinsics",
     "Door",
     "EpisodeMetrics",
-    "EpisodeRun",
     "GoalSpec",
     "HabitatEpisode",
     "HabitatGoal",
@@ -72,7 +69,6 @@ __all__ = [
     "HandheldConfig",
     "Home",
     "LineOfSight",
-    "NavGrid",
     "ObjectNavEpisode",
     "OdomSample",
     "QuadrupedAgent",
@@ -105,7 +101,6 @@ __all__ = [
     "load_hm3d_semantic",
     "load_mesh_scene",
     "make_episode",
-    "path_length_m",
     "plan_route",
     "route_length_m",
     "sample_start",

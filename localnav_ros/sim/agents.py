@@ -14,9 +14,9 @@ from dataclasses import dataclass, replace
 import numpy as np
 
 from localnav_ros.geometry import R_BODY_OPTICAL, make_transform, wrap_angle
+from localnav_ros.grid import NavGrid
 from localnav_ros.sim.errors import SimError
 from localnav_ros.sim.home import Home
-from localnav_ros.sim.navgrid import NavGrid
 from localnav_ros.sim.routes import plan_route, resample
 
 XYZ = tuple[float, float, float]

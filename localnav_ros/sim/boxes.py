@@ -9,7 +9,6 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-import cv2
 
 # Corner order: bit 0 -> x, bit 1 -> y, bit 2 -> z (0 = min, 1 = max).
 _CORNER_BITS = np.array([[(i >> 0) & 1, (i >> 1) & 1, (i >> 2) & 1] for i in range(8)], dtype=bool)
@@ -94,18 +93,6 @@ def rasterize_rects(
         if r0 <= r1 and c0 <= c1:
             mask[r0 : r1 + 1, c0 : c1 + 1] = True
     return mask
-
-
-def inflate(blocked: np.ndarray, radius_m: float, resolution_m: float) -> np.ndarray:
-    """Cells whose centre lies within radius_m of a blocked cell's centre (blocked cells included).
-
-    A robot's centre must keep its radius from every obstacle: inflating the obstacles by it turns
-    the robot into a point for planning.
-    """
-    if not blocked.any():
-        return blocked.copy()
-    clearance_px = cv2.distanceTransform((~blocked).astype(np.uint8), cv2.DIST_L2, cv2.DIST_MASK_PRECISE)
-    return clearance_px * resolution_m <= radius_m + 1e-6
 
 
 def occupancy_masks(

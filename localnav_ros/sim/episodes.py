@@ -14,10 +14,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from localnav_ros.grid import GridError, NavGrid
 from localnav_ros.sim.agents import BodyPose
 from localnav_ros.sim.errors import SimError
 from localnav_ros.sim.home import Home, SimObject, generate_home
-from localnav_ros.sim.navgrid import NavGrid
 from localnav_ros.sim.priors import ATTR_AT_TABLE, ATTR_PERSON_ON_CHAIR, COLOURS_RGB
 from localnav_ros.sim.render import LineOfSight
 from localnav_ros.sim.routes import floor_grids, plan_route, route_length_m
@@ -166,7 +166,7 @@ def shortest_route(home: Home, grids: Sequence[NavGrid], start: BodyPose, points
         goals = [(p[0], p[1]) for p in points_m if int(round(p[2] / home.floor_height_m)) == floor]
         try:
             route = plan_route(home, grids, start.xy, start_floor, goals, floor)
-        except SimError:
+        except (SimError, GridError):
             continue
         if best is None or route_length_m(route) < route_length_m(best):
             best = route
@@ -251,7 +251,7 @@ def episodes_for_home(home: Home, n: int, seed: int, split: str = "custom", two_
         start = sample_start(rng, home, grids, floor=int(rng.integers(home.n_floors)))
         try:
             ep = make_episode(home, grids, los, goal, start, f"{split}-{home.seed}-{len(episodes)}", split, two_floors)
-        except SimError:
+        except (SimError, GridError):
             continue
         if ep.geodesic_m >= MIN_START_GEODESIC_M:
             episodes.append(ep)

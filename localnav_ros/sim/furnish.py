@@ -12,7 +12,8 @@ from dataclasses import dataclass, field
 import cv2
 import numpy as np
 
-from localnav_ros.sim.boxes import inflate, rasterize_rects
+from localnav_ros.grid import inflate
+from localnav_ros.sim.boxes import rasterize_rects
 from localnav_ros.sim.layout import Rect
 from localnav_ros.sim.priors import (
     ATTR_AT_TABLE,

@@ -12,7 +12,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from localnav_ros.scene_graph.labelspace import LabelSpace, load_labelspace
+from localnav_ros.grid import GridError
 from localnav_ros.sim.boxes import Box, boxes_to_mesh, occupancy_masks
 from localnav_ros.sim.errors import SimError
 from localnav_ros.sim.furnish import FloorPlan, furnish_floor, navigable, seat_person, stand_person, top_up
@@ -31,6 +31,7 @@ from localnav_ros.sim.layout import (
     room_types,
     split_rooms,
 )
+from localnav_ros.vocab import LabelSpace, load_labelspace
 
 logger = logging.getLogger(__name__)
 
@@ -358,11 +359,11 @@ def generate_home(seed: int, *, n_rooms: int | None = None, two_floors: bool = F
         raise SimError(f"n_rooms={n_rooms} is outside 4-9; pass a value in that range or None")
     if two_floors:
         n = max(4, (n + 1) // 2)
-    last: SimError | None = None
+    last: SimError | GridError | None = None
     for attempt in range(30):
         try:
             return _generate(rng, seed, n, two_floors, required, ls)
-        except SimError as err:
+        except (SimError, GridError) as err:
             last = err
             logger.debug("home seed %d attempt %d rejected: %s", seed, attempt, err)
     raise SimError(f"home seed {seed}: no valid home with {n} rooms after 30 layouts (last: {last}); try another seed")

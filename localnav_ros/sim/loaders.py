@@ -15,11 +15,11 @@ from pathlib import Path
 import numpy as np
 
 from localnav_ros.geometry import quat_to_matrix
-from localnav_ros.scene_graph.labelspace import LabelSpace, load_labelspace
+from localnav_ros.grid import NavGrid
 from localnav_ros.sim.agents import BodyPose
 from localnav_ros.sim.errors import SimError
 from localnav_ros.sim.home import Home, SimObject, SimRoom
-from localnav_ros.sim.navgrid import NavGrid
+from localnav_ros.vocab import LabelSpace, load_labelspace
 
 # Rotation taking habitat coordinates (x right, y up, z backward) to map coordinates (z up).
 R_MAP_HABITAT = np.array([[1.0, 0.0, 0.0], [0.0, 0.0, -1.0], [0.0, 1.0, 0.0]])

@@ -10,7 +10,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from localnav_ros.prompting.colours import NAMED_COLOURS_RGB
+from localnav_ros.vocab import NAMED_COLOURS_RGB
 
 
 @dataclass(frozen=True)

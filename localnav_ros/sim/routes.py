@@ -11,16 +11,31 @@ from collections.abc import Sequence
 
 import numpy as np
 
+from localnav_ros.grid import GridError, NavGrid
+from localnav_ros.sim.boxes import occupancy_masks
 from localnav_ros.sim.errors import SimError
 from localnav_ros.sim.home import Home
-from localnav_ros.sim.navgrid import NavGrid
 
 XYZ = tuple[float, float, float]
 
 
+def home_grid(home: Home, resolution_m: float = 0.1, robot_radius_m: float = 0.25, floor: int = 0) -> NavGrid:
+    """The grid of one floor of a generated home (rasterised from its boxes)."""
+    if not home.boxes:
+        raise SimError(f"home {home.seed} has no boxes (a loaded mesh); build its grid with NavGrid.from_masks")
+    if not 0 <= floor < home.n_floors:
+        raise SimError(f"floor {floor} is not in home {home.seed} with {home.n_floors} floor(s)")
+    lo = np.min([r.min_xy_m for r in home.rooms], axis=0) - 0.5
+    hi = np.max([r.max_xy_m for r in home.rooms], axis=0) + 0.5
+    shape = tuple(int(v) for v in np.ceil((hi - lo) / resolution_m))[::-1]
+    floor_cat = int(next(b.category for b in home.boxes if b.instance == 0 and abs(b.max_m[2]) < 1e-6))
+    floor_mask, blocked = occupancy_masks(home.boxes, floor * home.floor_height_m, floor_cat, shape, tuple(lo), resolution_m)
+    return NavGrid.from_masks(floor_mask, blocked, tuple(lo), resolution_m, robot_radius_m, floor)
+
+
 def floor_grids(home: Home, resolution_m: float = 0.1, robot_radius_m: float = 0.25) -> list[NavGrid]:
     """One NavGrid per floor of a home, index = floor."""
-    return [NavGrid.from_home(home, resolution_m, robot_radius_m, floor=f) for f in range(home.n_floors)]
+    return [home_grid(home, resolution_m, robot_radius_m, floor=f) for f in range(home.n_floors)]
 
 
 def _lift(points: list[tuple[float, float]], z: float) -> list[XYZ]:
@@ -37,7 +52,8 @@ def plan_route(
 ) -> list[XYZ]:
     """Shortest route from start to the nearest goal (all goals on goal_floor), via stairs if needed.
 
-    Raises SimError when no goal is reachable (or the floors are not joined by stairs).
+    Raises GridError when no goal on the start floor is reachable, SimError when the floors are not
+    joined by stairs or no goal is reachable through them.
     """
     fh = home.floor_height_m
     if start_floor == goal_floor:
@@ -53,7 +69,7 @@ def plan_route(
         try:
             a = _lift(grids[start_floor].shortest_path(start_xy_m, near), start_floor * fh)
             b = _lift(grids[goal_floor].shortest_path_to_any(far, list(goals_xy_m)), goal_floor * fh)
-        except SimError:
+        except GridError:
             continue
         route = a + b
         if best is None or route_length_m(route) < route_length_m(best):

@@ -17,7 +17,7 @@ from localnav_ros.training.ablation import (
     row_episodes,
     shard_dir,
 )
-from localnav_ros.training.checkpoint import CHECKPOINT_META, CheckpointMeta, git_revision, read_meta, write_meta
+from localnav_ros.training.checkpoint import CHECKPOINT_META, CheckpointMeta, read_meta, write_meta
 from localnav_ros.training.config import (
     EMBEDDED_MODEL,
     GrpoConfig,
@@ -125,7 +125,6 @@ __all__ = [
     "export_stage",
     "import_lora_gguf",
     "exploration_reward",
-    "git_revision",
     "group_advantages",
     "kl_divergence",
     "load_ablation",

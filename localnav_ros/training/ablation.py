@@ -11,6 +11,7 @@ evaluation resumes where it stopped.
 from __future__ import annotations
 
 import json
+from collections.abc import Iterator
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -20,8 +21,8 @@ from localnav_ros.training.config import config_from_dict
 from localnav_ros.training.errors import TrainingError
 from localnav_ros.training.eval import EvalConfig, ablation_table, profile_table
 
-__all__ = ["AblationConfig", "AblationRow", "ablation_tables", "load_ablation", "missing_artifacts", "parse_shard",
-           "row_episodes", "shard_dir"]
+__all__ = ["AblationConfig", "AblationRow", "ablation_tables", "evaluate_rows", "load_ablation", "missing_artifacts",
+           "parse_shard", "row_episodes", "shard_dir"]
 
 
 @dataclass(frozen=True)
@@ -149,3 +150,26 @@ def ablation_tables(config: AblationConfig, out: Path, fmt: str = "markdown") ->
     if timed:
         tables += "\n" + profile_table(timed, fmt)
     return tables, left_out
+
+
+def evaluate_rows(config: AblationConfig, out: Path, only: tuple[str, ...] = (), shard: tuple[int, int] = (0, 1)) -> Iterator[str]:
+    """Evaluate every row (or those named in only) on this shard's episodes into out, yielding one
+    line per row saying what happened; a row whose shard is on disk already is not run again."""
+    from localnav_ros.harness.runner import RunConfig, decider_overrides, run_tasks
+    from localnav_ros.harness.scenarios import episode_tasks
+
+    tasks = episode_tasks(config.split, config.episodes, config.seed, config.episodes_per_home)[shard[0]::shard[1]]
+    for row in config.rows:
+        row_out = shard_dir(out, row, shard)
+        if (only and row.name not in only) or (row_out / "summary.json").is_file():
+            continue
+        missing = missing_artifacts(row)
+        if missing:
+            yield f"row {row.name}: skipped, {missing} not there yet (config/training/README.md makes them)"
+            continue
+        yield f"row {row.name}: {len(tasks)} episodes into {row_out}"
+        row_config = RunConfig(
+            mode=config.mode, decider=decider_overrides(row.backend, row.model_path, row.lora_path),
+            navigator={"max_queries": config.max_queries}, max_leg_s=config.max_leg_s, seed=config.seed,
+        )
+        run_tasks(tasks, row_config, row_out)

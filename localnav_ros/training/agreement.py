@@ -25,15 +25,13 @@ import cv2
 import numpy as np
 
 from localnav_ros.decider.parser import parse_answer
-from localnav_ros.decider.types import ACTIONS, Backend, DecisionInput, seed_for_request
+from localnav_ros.decider.types import Backend, DecisionInput, seed_for_request
 from localnav_ros.training.errors import TrainingError
+from localnav_ros.vocab import ACTIONS, ARGUMENT_FREE_ACTIONS
 
 __all__ = ["ActionAgreement", "AgreementReport", "agreement_table", "decision_agreement", "record_input"]
 
 logger = logging.getLogger(__name__)
-
-ARGUMENT_FREE = ("find_new_rooms", "done")
-"""Actions a constant answer can get right: they name no object or room."""
 
 PROGRESS_EVERY = 10
 """Records between progress lines: a llama.cpp student takes seconds a record on a CPU."""
@@ -89,7 +87,7 @@ class AgreementReport:
         A student that scores no more than this has learned the action mix, not the prompt.
         """
         return max(((a, self.by_teacher_action[a].records if a in self.by_teacher_action else 0)
-                    for a in ARGUMENT_FREE), key=lambda item: item[1])
+                    for a in ARGUMENT_FREE_ACTIONS), key=lambda item: item[1])
 
 
 def _read_rgb(path: str) -> np.ndarray | None:

@@ -1,7 +1,7 @@
 """Cache entries written so that several processes may fill the same one at once.
 
 Two SFT runs started side by side both find the embedded base missing and materialise it;
-with a shared staging folder the second one failed mid-write (session 12). Each writer now
+with a shared staging folder the second one failed mid-write. Each writer now
 stages in a private folder and renames it into place: the first rename wins, a later writer
 finds the entry there and drops its copy, and no reader ever sees a half-written entry.
 """

@@ -7,19 +7,17 @@ from __future__ import annotations
 
 import json
 import logging
-import subprocess
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 from localnav_ros.training.config import json_ready
 
-__all__ = ["CHECKPOINT_META", "CheckpointMeta", "git_revision", "read_meta", "write_meta"]
+__all__ = ["CHECKPOINT_META", "CheckpointMeta", "read_meta", "write_meta"]
 
 logger = logging.getLogger(__name__)
 
 CHECKPOINT_META = "localnav_checkpoint.json"
-PROJECT_ROOT = Path(__file__).resolve().parents[2]
 
 
 @dataclass(frozen=True)
@@ -41,21 +39,6 @@ class CheckpointMeta:
     git_revision: str
     config: dict[str, Any]
     extra: dict[str, Any]
-
-
-def git_revision(root: Path = PROJECT_ROOT) -> str:
-    """HEAD of the checkout at root, "-dirty" appended when tracked files changed."""
-    try:
-        head = subprocess.run(
-            ["git", "-C", str(root), "rev-parse", "HEAD"], capture_output=True, text=True, check=True, timeout=10
-        ).stdout.strip()
-        dirty = subprocess.run(
-            ["git", "-C", str(root), "status", "--porcelain", "--untracked-files=no"],
-            capture_output=True, text=True, check=True, timeout=10,
-        ).stdout.strip()
-    except (OSError, subprocess.SubprocessError):
-        return "unknown"
-    return head + ("-dirty" if dirty else "")
 
 
 def write_meta(folder: Path, meta: CheckpointMeta) -> Path:

@@ -9,6 +9,7 @@ silently fall back to a default.
 from __future__ import annotations
 
 import dataclasses
+import difflib
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, TypeVar
@@ -177,7 +178,10 @@ def config_from_dict(cls: type[T], values: dict[str, Any]) -> T:
     fields = {f.name: f for f in dataclasses.fields(cls)}  # type: ignore[arg-type]
     unknown = sorted(set(values) - set(fields))
     if unknown:
-        raise TrainingError(f"unknown {cls.__name__} keys {unknown}; valid keys are {sorted(fields)}")
+        close = {key: difflib.get_close_matches(key, sorted(fields), n=1) for key in unknown}
+        hints = "; ".join(f"did you mean {c[0]!r} for {k!r}?" for k, c in close.items() if c)
+        raise TrainingError(f"unknown {cls.__name__} keys {unknown}{'; ' + hints if hints else ''}; "
+                            f"valid keys are {sorted(fields)}")
     kwargs: dict[str, Any] = {}
     for name, value in values.items():
         default = getattr(cls(), name)  # type: ignore[call-arg]

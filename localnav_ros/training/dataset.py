@@ -16,7 +16,7 @@ Fields of a record (`TraceRecord`):
     panorama_path (str, relative, "" if the prompt had no look-around panorama).
 
 prompt_text is the composer's Prompt.text unchanged: every backend sends it as the one user
-turn (decider.messages.build_messages), so SFT formats it with the model's own chat template
+turn (decider.chat.build_messages), so SFT formats it with the model's own chat template
 exactly as llama.cpp does at deployment (see to_chat_examples).
 
 Train and validation are split by home, never by step: every decision of a home goes to one
@@ -37,8 +37,8 @@ from pathlib import Path
 from typing import Any
 
 from localnav_ros.decider.parser import parse_answer
-from localnav_ros.decider.types import ACTIONS
 from localnav_ros.training.errors import TrainingError
+from localnav_ros.vocab import ACTIONS
 
 __all__ = [
     "TRACES_FILE",
@@ -246,7 +246,7 @@ def repeat_by_action(dataset: Any, repeats: Mapping[str, int]) -> Any:
 def to_chat_examples(dataset: Any, with_images: bool = False) -> Any:
     """Records as TRL's conversational prompt-completion rows (loss falls on the completion).
 
-    The rows mirror what the decider backends send (decider.messages.build_messages): one
+    The rows mirror what the decider backends send (decider.chat.build_messages): one
     user turn, no system turn of our own, so the tokenizer's chat template adds whatever
     default the model's template adds, as llama.cpp's formatter does with the same template.
     With images, the user turn holds the images first (set-of-marks frame, then the panorama

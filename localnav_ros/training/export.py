@@ -14,7 +14,8 @@ import logging
 from pathlib import Path
 from typing import Any
 
-from localnav_ros.training.checkpoint import CheckpointMeta, git_revision, write_meta
+from localnav_ros.paths import git_revision
+from localnav_ros.training.checkpoint import CheckpointMeta, write_meta
 from localnav_ros.training.converter import Converter, run_converter
 from localnav_ros.training.errors import TrainingError
 

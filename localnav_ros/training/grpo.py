@@ -23,10 +23,11 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Protocol
 
-from localnav_ros.training.checkpoint import CheckpointMeta, git_revision, write_meta
+from localnav_ros.paths import git_revision
+from localnav_ros.training.checkpoint import CheckpointMeta, write_meta
 from localnav_ros.training.config import GrpoConfig, config_to_dict
 from localnav_ros.training.errors import TrainingError
-from localnav_ros.training.rewards import RewardComponents, RewardConfig, score_outcome, StepOutcome
+from localnav_ros.training.rewards import RewardComponents, RewardConfig, StepOutcome, score_outcome
 
 __all__ = [
     "BranchingEnv",
@@ -153,11 +154,11 @@ def prompt_cache(model: Any, ids: Any, copies: int) -> Any:
 
     The N completions of a group share one prompt of 500-900 tokens and add 60-130 each, so
     running the prompt once instead of N times removes most of a step's compute and the
-    language-model head's logits over N copies of the prompt: a group 2.09x as fast on the
-    embedded model (scripts/bench_grpo.py), a process 4.2 GB instead of 10.6 (session 24), with
-    the same samples, rewards, KL and loss. The last token is left out so that every caller
-    still feeds one token whose logits predict the first generated one. Under autograd the gradient of all copies flows back into the one prompt forward, as
-    it would into N separate ones.
+    language-model head's logits over N copies of the prompt (scripts/bench_grpo.py measures the
+    speed-up; docs/journal.md has the figures), with the same samples, rewards, KL and loss.
+    The last token is left out so that every caller still feeds one token whose logits predict
+    the first generated one. Under autograd the gradient of all copies flows back into the one
+    prompt forward, as it would into N separate ones.
     """
     cache = model(input_ids=ids[:, :-1], use_cache=True).cache
     cache.batch_repeat_interleave(copies)

@@ -10,9 +10,8 @@ R = w_done * R_done + w_nav * R_nav + w_exp * R_exp + w_brevity * R_brevity, wit
             `max_tokens` and staying there (the term that teaches the short answers); -1
             for an answer that does not parse into an allowed action, whatever its length.
             The deployed decider's grammar never lets such an answer out, and without this
-            a short broken answer outscores a long valid one whose action gains little:
-            GRPO on the brevity term alone taught the SFT student to stop after
-            </HISTORY> (16 tokens, no action) within 20 steps (session 24).
+            a short broken answer outscores a long valid one whose action gains little, so
+            GRPO can teach the student to stop before its action (docs/journal.md).
 The nav and exp terms are exclusive by design: a known goal is to be approached, an unknown
 one searched for; rewarding new nodes while the goal is in view would pay for wandering.
 """

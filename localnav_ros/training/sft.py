@@ -14,7 +14,8 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from localnav_ros.training.checkpoint import CheckpointMeta, git_revision, write_meta
+from localnav_ros.paths import git_revision
+from localnav_ros.training.checkpoint import CheckpointMeta, write_meta
 from localnav_ros.training.config import LoraSettings, SftConfig, config_to_dict
 from localnav_ros.training.dataset import to_chat_examples
 from localnav_ros.training.errors import TrainingError

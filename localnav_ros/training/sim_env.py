@@ -30,16 +30,17 @@ from typing import Any
 
 import numpy as np
 
-from localnav_ros.closedloop.runner import RunConfig, TaskRun
-from localnav_ros.closedloop.scenarios import episode_tasks
-from localnav_ros.decider import decision_input, decision_message, result_from_text, seed_for_request
+from localnav_ros.adapters.prompt_io import decision_input, decision_message
+from localnav_ros.decider import result_from_text, seed_for_request
 from localnav_ros.decider.config import TeacherConfig
 from localnav_ros.decider.teacher import TeacherBackend
 from localnav_ros.decider.types import DecisionInput
-from localnav_ros.scene_graph.evaluation import MATCH_DISTANCE_M
+from localnav_ros.harness.runner import RunConfig, TaskRun
+from localnav_ros.harness.scenarios import episode_tasks
 from localnav_ros.scene_graph.spark_io import from_dsg_bytes
 from localnav_ros.scene_graph.types import SceneGraph
 from localnav_ros.sim.episodes import SequentialTask, distance_to_goal_m
+from localnav_ros.sim.graph_scoring import MATCH_DISTANCE_M
 from localnav_ros.sim.home import Home
 from localnav_ros.training.errors import TrainingError
 from localnav_ros.training.grpo import Completion

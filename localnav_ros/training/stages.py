@@ -12,7 +12,8 @@ from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
-from localnav_ros.training.checkpoint import CheckpointMeta, git_revision, write_meta
+from localnav_ros.paths import git_revision
+from localnav_ros.training.checkpoint import CheckpointMeta, write_meta
 from localnav_ros.training.config import GrpoConfig, QuantizeConfig, SftConfig, config_to_dict
 from localnav_ros.training.converter import Converter
 from localnav_ros.training.dataset import load_traces, repeat_by_action, split_by_home

@@ -2,9 +2,9 @@
 
 A tap on the runtime pairs every /localnav/prompt with the /localnav/decision that answers it
 (same request id), so each record holds exactly the Prompt message the decider received: its
-text is the whole user turn a backend sends (decider.messages.build_messages), its set-of-marks
+text is the whole user turn a backend sends (decider.chat.build_messages), its set-of-marks
 frame and look-around panorama the images a vision backend attaches. Episodes come from the
-same selection `localnav eval objectnav` uses (closedloop.scenarios.episode_tasks); only the
+same selection `localnav eval objectnav` uses (harness.scenarios.episode_tasks); only the
 decisions of successful episodes are kept, since SFT should imitate what worked, and the
 manifest counts what was left out (failed episodes, invalid answers, unanswered prompts).
 Records are written episode by episode, so a run that dies late keeps what it finished.
@@ -29,7 +29,7 @@ from typing import Any
 
 import numpy as np
 
-from localnav_ros.training.checkpoint import git_revision
+from localnav_ros.paths import git_revision
 from localnav_ros.training.dataset import IMAGES_DIR, TRACES_FILE, TraceRecord, write_traces
 from localnav_ros.training.errors import TrainingError
 
@@ -198,8 +198,8 @@ def collect_traces(
     Raises:
         TrainingError: for episodes < 1, or a folder that already holds traces.
     """
-    from localnav_ros.closedloop.runner import RunConfig, TaskRun
-    from localnav_ros.closedloop.scenarios import episode_tasks
+    from localnav_ros.harness.runner import RunConfig, TaskRun
+    from localnav_ros.harness.scenarios import episode_tasks
 
     if episodes < 1:
         raise TrainingError(f"episodes={episodes}: ask for at least one episode")

@@ -1,9 +1,11 @@
-"""A rerun recorder that taps the graph's topics: a live viewer or an .rrd file on the bag/sim timeline.
+"""A rerun recorder that taps the graph's topics: an .rrd file and/or live viewers, on the bag/sim timeline.
 
 Every entity is logged at its message's header stamp on the `ros_time` timeline, so a
 recording of a replayed bag lines up with the bag and a simulator run with sim time. The
 recorder owns its RecordingStream (never rerun's global one), so two runs in one process do not
 mix. A message the recorder cannot show is logged and counted, never raised into the graph.
+Every sink gets the viewer layout of viz.blueprint; a viewer on another machine (the operator's
+laptop) is reached over gRPC at the address given as `connect`.
 """
 
 from __future__ import annotations
@@ -20,10 +22,11 @@ import rerun as rr
 
 from localnav_ros.msgs import MsgError, stamp_to_ns
 from localnav_ros.scene_graph.errors import SceneGraphError
-from localnav_ros.scene_graph.labelspace import LabelSpace
 from localnav_ros.scene_graph.spark_io import from_dsg_bytes
 from localnav_ros.viz import entities
+from localnav_ros.viz.blueprint import blueprint
 from localnav_ros.viz.errors import VizError
+from localnav_ros.vocab import LabelSpace
 
 _log = logging.getLogger(__name__)
 
@@ -32,6 +35,27 @@ MIN_TRAJECTORY_STEP_M = 0.05
 """Odometry closer than this to the last trajectory point is not appended (30 Hz odometry at rest)."""
 CAMERA_KINDS = ("rgb", "depth", "semantics")
 """Streams thinned to min_image_period_s: at 15 Hz a raw depth stream alone is 14 MB/s."""
+VIEWER_PORT = 9876
+"""The port a rerun viewer listens on for gRPC unless started with another."""
+VIEWER_SCHEMES = ("rerun", "rerun+http", "rerun+https")
+
+
+def viewer_url(address: str) -> str:
+    """The gRPC URL of a rerun viewer: HOST or HOST:PORT (port VIEWER_PORT by default) become
+    rerun+http://HOST:PORT/proxy; a URL of one of VIEWER_SCHEMES ending in /proxy is kept.
+
+    Raises:
+        VizError: for anything else (another scheme, a non-numeric port, no host).
+    """
+    if "://" in address:
+        if address.split("://", 1)[0] in VIEWER_SCHEMES and address.endswith("/proxy"):
+            return address
+    else:
+        host, _, port = address.partition(":")
+        if host and (port.isdigit() or not port):
+            return f"rerun+http://{host}:{port or VIEWER_PORT}/proxy"
+    raise VizError(f"rerun viewer address {address!r} is neither HOST[:PORT] (e.g. 192.168.1.20:{VIEWER_PORT}) nor a "
+                   f"rerun+http://HOST:PORT/proxy URL (schemes {', '.join(VIEWER_SCHEMES)})")
 
 
 @dataclass(frozen=True)
@@ -64,11 +88,14 @@ class RerunRecorder:
         labelspace: names for the label ids in /localnav/dsg (None: the names the graph carries).
         min_image_period_s: camera frames (rgb, depth, semantics) closer than this, by stamp, to
             the last one logged of their kind are skipped (0 logs every frame).
+        viewer: the URL of a remote viewer among the sinks, if any: one that cannot be reached
+            when the recording closes costs a warning, not the run that made the recording.
     """
 
     def __init__(self, stream: rr.RecordingStream, labelspace: LabelSpace | None = None,
-                 min_image_period_s: float = 0.5) -> None:
+                 min_image_period_s: float = 0.5, viewer: str | None = None) -> None:
         self.stream = stream
+        self.viewer = viewer
         self.labelspace = labelspace
         self.min_image_period_ns = int(min_image_period_s * 1e9)
         self.counts: Counter[str] = Counter()
@@ -123,8 +150,13 @@ class RerunRecorder:
         return entities.scene_graph_entities(graph)
 
     def close(self) -> None:
-        """Flush everything to the sink and end the recording."""
-        self.stream.flush()
+        """Flush everything to the sinks and end the recording."""
+        try:
+            self.stream.flush()
+        except RuntimeError as exc:  # rerun's gRPC sink gave up connecting; the other sinks are flushed
+            if self.viewer is None:
+                raise
+            _log.warning("rerun: the viewer at %s missed the end of the recording: %s", self.viewer, exc)
         self.stream.disconnect()
 
 
@@ -136,20 +168,24 @@ def attach_rerun(
     spawn_viewer: bool = False,
     application_id: str = "localnav",
     min_image_period_s: float = 0.5,
+    connect: str | None = None,
 ) -> RerunRecorder:
-    """A recorder subscribed to the graph's topics through runtime.subscribe, writing path (.rrd).
+    """A recorder subscribed to the graph's topics through runtime.subscribe, writing path (.rrd)
+    and streaming to the viewers asked for, each sink with the layout of viz.blueprint.
 
     Args:
         runtime: an InProcessRuntime (or anything with subscribe(topic, callback)).
-        path: the .rrd file to write; None with spawn_viewer streams to a viewer only.
+        path: the .rrd file to write; None streams to the viewers only.
         topics: RecorderTopics, or a mapping of its field names to topic names (overrides).
         labelspace: names for the label ids in /localnav/dsg.
-        spawn_viewer: also start a rerun viewer and stream to it live.
+        spawn_viewer: also start a rerun viewer on this machine and stream to it live.
         application_id: the recording's application id in the viewer.
         min_image_period_s: camera frames closer than this (by stamp) are not logged; 0 logs all.
+        connect: also stream live to the rerun viewer at this address (see viewer_url), e.g.
+            the operator's laptop running `rerun`.
 
     Raises:
-        VizError: for an unknown topic kind, or no sink at all.
+        VizError: for an unknown topic kind, a malformed viewer address, or no sink at all.
     """
     if isinstance(topics, Mapping):
         known = set(asdict(RecorderTopics()))
@@ -158,8 +194,10 @@ def attach_rerun(
             raise VizError(f"unknown recorder topic kinds {unknown}; known: {sorted(known)}")
         topics = RecorderTopics(**topics)
     topics = topics or RecorderTopics()
-    if path is None and not spawn_viewer:
-        raise VizError("attach_rerun needs a path for the .rrd file, or spawn_viewer=True")
+    if path is None and not spawn_viewer and connect is None:
+        raise VizError("attach_rerun needs a path for the .rrd file, spawn_viewer=True or a viewer address to "
+                       "connect to")
+    url = viewer_url(connect) if connect is not None else None
     stream = rr.RecordingStream(application_id)
     sinks: list[Any] = []
     if path is not None:
@@ -168,8 +206,11 @@ def attach_rerun(
     if spawn_viewer:
         stream.spawn(connect=False)
         sinks.append(rr.GrpcSink())
-    stream.set_sinks(*sinks)
-    recorder = RerunRecorder(stream, labelspace, min_image_period_s)
+    if url is not None:
+        _log.info("rerun: streaming to the viewer at %s", url)
+        sinks.append(rr.GrpcSink(url))
+    stream.set_sinks(*sinks, default_blueprint=blueprint())
+    recorder = RerunRecorder(stream, labelspace, min_image_period_s, viewer=url)
     for kind, topic in asdict(topics).items():
         if topic:
             runtime.subscribe(topic, lambda msg, kind=kind: recorder.handle(kind, msg))

@@ -54,18 +54,20 @@ def test_a_bag_replayed_twice_gives_byte_identical_outputs(tmp_path):
     write_numbers(tmp_path / "in")
     run_graph(tmp_path / "in", tmp_path / "first" / "out")
     run_graph(tmp_path / "in", tmp_path / "second" / "out")
-    for name in ("metadata.yaml", "out_0.mcap"):
+    for name in ("metadata.yaml", "out.mcap"):
         assert (tmp_path / "first" / "out" / name).read_bytes() == (tmp_path / "second" / "out" / name).read_bytes()
 
 
 def test_replay_of_a_truncated_bag_publishes_the_readable_part_and_reports_the_stop(tmp_path):
-    with BagWriter(tmp_path / "in", chunk_size=4096) as writer:
-        for i in range(3000):
-            writer.write("/numbers", "std_msgs/msg/Int32", START_NS + i * 1_000_000, make("std_msgs/msg/Int32", data=i))
-    data = (tmp_path / "in" / "in_0.mcap").read_bytes()
-    (tmp_path / "in" / "in_0.mcap").write_bytes(data[: len(data) * 2 // 3])
+    with BagWriter(tmp_path / "in") as writer:  # 30 kB a number: 6 chunks of 1 MiB
+        for i in range(200):
+            stamp = START_NS + i * 1_000_000
+            writer.write("/numbers", "std_msgs/msg/Int32", stamp, make("std_msgs/msg/Int32", data=i))
+            writer.write("/padding", "std_msgs/msg/String", stamp, make("std_msgs/msg/String", data=f"{i:06d}" * 5000))
+    data = (tmp_path / "in" / "in.mcap").read_bytes()
+    (tmp_path / "in" / "in.mcap").write_bytes(data[: len(data) * 2 // 3])
     runtime = InProcessRuntime()
     Doubler(runtime)
     result = replay_bag(tmp_path / "in", runtime)
-    assert 0 < result.published < 3000
+    assert 0 < result.published < 400
     assert "stopped after" in result.stopped_early

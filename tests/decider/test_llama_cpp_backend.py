@@ -138,7 +138,7 @@ def test_a_file_that_is_not_gguf_is_a_clear_error(tmp_path):
 def test_a_truncated_model_is_a_clear_error(tmp_path, smollm_path):
     path = tmp_path / "truncated.gguf"
     path.write_bytes(smollm_path.read_bytes()[:3_000_000])
-    with pytest.raises(DeciderError, match="could not load model .*truncated.gguf"):
+    with pytest.raises(DeciderError, match=r"model file .*truncated.gguf is truncated: tensor '.*' ends at byte \d+"):
         _backend(model_path=str(path))
 
 

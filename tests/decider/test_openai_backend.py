@@ -10,6 +10,7 @@ failures to exercise timeouts, retries and error handling.
 import base64
 import importlib.util
 import json
+import re
 import socket
 import subprocess
 import sys
@@ -30,6 +31,7 @@ from localnav_ros.decider import (
     ResponseFormat,
     make_backend,
 )
+from tests.faults.chat_server import ChatServer, Reply
 
 OBJECTS = {6: "fridge", 12: "sofa"}
 ROOMS = {1: "kitchen"}
@@ -190,13 +192,96 @@ def test_a_slow_server_times_out_with_a_clear_error(episode_prompt):
         server.close()
 
 
-def test_a_reply_without_content_is_a_clear_error(episode_prompt):
-    server = _Server(lambda body, n: (200, {"choices": []}))
-    try:
-        with pytest.raises(DeciderError, match="without choices"):
-            _backend(server.url).decide(episode_prompt("a", OBJECTS, ROOMS))
-    finally:
+@pytest.fixture
+def chat():
+    """Starts scripted chat servers (tests/faults/chat_server.py) on loopback; closes them after."""
+    started = []
+
+    def start(script):
+        started.append(ChatServer(script))
+        started[-1].start()
+        return started[-1]
+
+    yield start
+    for server in started:
         server.close()
+
+
+def _refusal(backend, inp) -> str:
+    """The DeciderError message `backend` answers `inp` with, which must be one line."""
+    with pytest.raises(DeciderError) as refused:
+        backend.decide(inp)
+    message = str(refused.value)
+    assert "\n" not in message, message
+    return message
+
+
+_ENDPOINT = "; check that base_url is an OpenAI-compatible /v1 endpoint$"
+_NO_CONTENT = r"answered without choices\[0\]\.message\.content: "
+_WITH_CONTENT = {"choices": [{"message": {"role": "assistant", "content": "<ACTION>done()</ACTION>"}}]}
+MALFORMED = {
+    "a JSON list": (Reply.of_json([]), _NO_CONTENT + r"\[\]"),
+    "no choices": (Reply.of_json({"id": "x"}), _NO_CONTENT + r"\{'id': 'x'\}"),
+    "empty choices": (Reply.of_json({"choices": []}), _NO_CONTENT + r"\{'choices': \[\]\}"),
+    "choices a string": (Reply.of_json({"choices": "done()"}), _NO_CONTENT + r"\{'choices': 'done\(\)'\}"),
+    "a null message": (Reply.of_json({"choices": [{"message": None}]}), _NO_CONTENT),
+    "numeric content": (Reply.of_json({"choices": [{"message": {"content": 5}}]}),
+                        r"choices\[0\]\.message\.content = 5 \(int\), not a string"),
+    "content parts": (Reply.of_json({"choices": [{"message": {"content": [{"type": "text", "text": "x"}]}}]}),
+                      r"content = \[\{'type': 'text', 'text': 'x'\}\] \(list\), not a string"),
+    "usage a string": (Reply.of_json({**_WITH_CONTENT, "usage": "n/a"}), r"usage = 'n/a', not an object"),
+    "a NaN token count": (Reply(200, json.dumps({**_WITH_CONTENT, "usage": {"prompt_tokens": float("nan")}}).encode()),
+                          r"usage\.prompt_tokens = nan, not a finite number"),
+    "a string timing": (Reply.of_json({**_WITH_CONTENT, "timings": {"predicted_ms": "12"}}),
+                        r"timings\.predicted_ms = '12', not a finite number"),
+    "an HTML body": (Reply(200, b"<html>\n<h1>Bad Gateway</h1>\n</html>"),
+                     r"a body that is not JSON \(JSONDecodeError\), starting b'<html>\\n<h1>Bad Gateway"),
+    "an empty body": (Reply(200), r"a body that is not JSON \(JSONDecodeError\), starting b''"),
+    "a body not in UTF-8": (Reply(200, b"\x80\x81"), r"a body that is not JSON \(UnicodeDecodeError\)"),
+}
+
+
+@pytest.mark.parametrize(("reply", "problem"), MALFORMED.values(), ids=MALFORMED.keys())
+def test_a_malformed_reply_is_a_one_line_decider_error(chat, episode_prompt, reply, problem):
+    server = chat([reply])
+    message = _refusal(_backend(server.url), episode_prompt("a", OBJECTS, ROOMS))
+    assert message.startswith(f"{server.url}/chat/completions answered "), message
+    assert re.search(problem, message) and re.search(_ENDPOINT, message), message
+
+
+@pytest.mark.parametrize("status", [300, 400, 401, 404, 418, 451, 500, 501, 503, 599])
+def test_an_http_error_of_any_status_is_a_one_line_decider_error(chat, episode_prompt, status):
+    server = chat([Reply(status, b"<html>\n<body>no chat here</body>\n</html>\n")])
+    message = _refusal(_backend(server.url, max_retries=0), episode_prompt("a", OBJECTS, ROOMS))
+    retried = status in (500, 503)
+    assert (f"failed 1 times, last with HTTP {status}: " if retried else f"answered HTTP {status}: ") in message
+    assert "<html> <body>no chat here</body> </html>" in message, message
+
+
+@pytest.mark.parametrize(("wire", "failure"), [
+    (b"SSH-2.0-OpenSSH_9.6\r\n", "last with BadStatusLine: SSH-2.0-OpenSSH_9.6; check that the server runs"),
+    (b"HTTP/1.1 200 OK\r\nContent-Length: 500\r\n\r\n{\"choices\"", "last with IncompleteRead: "),
+], ids=["not HTTP", "a body cut short"])
+def test_broken_http_is_retried_then_a_decider_error(chat, episode_prompt, wire, failure):
+    server = chat([wire, wire])
+    message = _refusal(_backend(server.url, max_retries=1), episode_prompt("a", OBJECTS, ROOMS))
+    assert f"failed 2 times, {failure}" in message and len(server.requests) == 2
+
+
+@pytest.mark.parametrize("status", [301, 302, 303, 307, 308])
+def test_a_redirect_to_another_port_is_refused_and_the_api_key_never_goes_there(
+    chat, monkeypatch, episode_prompt, status
+):
+    elsewhere = chat([])
+    location = elsewhere.url + "/chat/completions"
+    server = chat([Reply(status, headers=(("Location", location),))])
+    monkeypatch.setenv("LOCALNAV_TEST_KEY", "s3cret")
+    backend = _backend(server.url, api_key_env="LOCALNAV_TEST_KEY", max_retries=0)
+    message = _refusal(backend, episode_prompt("a", OBJECTS, ROOMS))
+    assert message.startswith(f"{server.url}/chat/completions redirected (HTTP {status}) to {location!r}; "
+                              "set base_url to the final endpoint"), message
+    assert server.requests[0][1]["Authorization"] == "Bearer s3cret"
+    assert elsewhere.requests == [], "the redirect was followed (and the API key sent along)"
 
 
 def test_nobody_listening_is_retried_then_reported(episode_prompt):

@@ -6,7 +6,8 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from localnav_ros.decider import ACTIONS, parse_answer
+from localnav_ros.decider import parse_answer
+from localnav_ros.vocab import ACTIONS
 
 OBJECTS = {6, 12}
 ROOMS = {1, 2}

@@ -5,7 +5,7 @@ from localnav_ros.decider.factory import make_backend
 from localnav_ros.decider.prompt_view import read_prompt
 from localnav_ros.decider.teacher import TeacherBackend, parse_goal
 from localnav_ros.decider.types import DecisionInput
-from localnav_ros.prompting.history import HistoryEntry, Outcome
+from localnav_ros.navigator.history import HistoryEntry, Outcome
 
 LABELS = {"chair", "person", "table", "sofa", "bed", "bathtub", "toilet", "tv_monitor", "dining_table", "plant"}
 

@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 from localnav_ros.decider import DeciderError, DecisionInput, result_from_text, seed_for_request
-from localnav_ros.decider.messages import build_messages, image_data_url
+from localnav_ros.decider.chat import build_messages, image_data_url
 
 
 def test_a_request_seed_is_stable_and_depends_on_run_seed_and_request():

@@ -1,23 +1,23 @@
 """What each node file declares, read from its source with ast: node name, parameters, topics, main().
 
-Parameters come from three shapes found in nodes/*.py: `self.declare_parameter("name", default)`,
+Parameters come from two shapes found in nodes/*.py: `self.declare_parameter("name", default)`,
 the same through an alias (`p = self.declare_parameter; p("name", default)`), and config
-dataclasses walked field by field, either in the node (`fields(SceneGraphConfig)`) or in a
-function it calls that walks them (`config_defaults()`, `config_from_parameters(self.declare_parameter)`);
-nested dataclasses give dotted names (`llama_cpp.model_path`) as the decider declares them. The
-dataclasses are imported from localnav_ros to read their fields; node modules are never imported.
+dataclasses declared with `declare_config(declare, Config, prefix=..., names=..., given=...)`,
+whose parameters `config_parameters` lists from the same arguments (nested ones dotted, as
+`llama_cpp.model_path`). Those arguments are literals, helpers imported from localnav_ros
+(`degrees("x_deg")`) or module-level constants built of them; of `given` only the keys count.
+The dataclasses are imported from localnav_ros to read their fields; node modules are never imported.
 """
 
 from __future__ import annotations
 
 import ast
-import dataclasses
-import enum
 import importlib
-import inspect
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
+
+from localnav_ros.runtime.parameters import config_parameters, declare_config
 
 PROJECT_ROOT = Path(__file__).resolve().parents[2]
 NODES_DIR = PROJECT_ROOT / "nodes"
@@ -53,41 +53,36 @@ def _resolve(imports: dict[str, tuple[str, str]], name: str) -> Any:
     return getattr(importlib.import_module(module), attribute)
 
 
-def _ros_value(value: Any) -> Any:
-    if isinstance(value, enum.Enum):
-        return value.value
-    if isinstance(value, tuple):
-        return list(value)
-    return value
+def _constants(tree: ast.Module) -> dict[str, ast.expr]:
+    """Module-level `NAME = expression` assignments, by name."""
+    return {target.id: node.value for node in tree.body if isinstance(node, ast.Assign)
+            for target in node.targets if isinstance(target, ast.Name)}
 
 
-def dataclass_parameters(config_type: type, prefix: str = "") -> dict[str, Any]:
-    """Every field of a config dataclass as a parameter name -> default, nested ones dotted."""
-    out: dict[str, Any] = {}
-    for spec in dataclasses.fields(config_type):
-        if spec.default is not dataclasses.MISSING:
-            default = spec.default
-        elif spec.default_factory is not dataclasses.MISSING:
-            default = spec.default_factory()
-        else:
-            default = UNKNOWN
-        if dataclasses.is_dataclass(default):
-            out.update(dataclass_parameters(type(default), f"{prefix}{spec.name}."))
-        else:
-            out[f"{prefix}{spec.name}"] = _ros_value(default)
-    return out
+def _static(node: ast.expr, imports: dict[str, tuple[str, str]], constants: dict[str, ast.expr]) -> Any:
+    """The value of an argument built of literals, imported helpers and module constants."""
+    if isinstance(node, ast.Name) and node.id in constants:
+        return _static(constants[node.id], imports, constants)
+    if isinstance(node, ast.Dict):
+        return {_static(k, imports, constants): _static(v, imports, constants) for k, v in zip(node.keys, node.values)}
+    if isinstance(node, ast.Call) and isinstance(node.func, ast.Name) and node.func.id in imports:
+        return _resolve(imports, node.func.id)(*(_static(a, imports, constants) for a in node.args))
+    return ast.literal_eval(node)
 
 
-def _walked_configs(function: Any) -> list[type]:
-    """Config dataclasses a function names in its source (it walks them with dataclasses.fields)."""
-    source = inspect.getsource(function)
-    found = []
-    for node in ast.walk(ast.parse(source)):
-        if isinstance(node, ast.Name):
-            value = function.__globals__.get(node.id)
-            if isinstance(value, type) and dataclasses.is_dataclass(value) and value not in found:
-                found.append(value)
-    return found
+def _config_parameters(call: ast.Call, imports: dict[str, tuple[str, str]],
+                       constants: dict[str, ast.expr]) -> dict[str, Any]:
+    """Parameter name -> ROS default of one declare_config call, as config_parameters lists them."""
+    arguments = dict(zip(("declare", "config_type", "prefix", "names", "given"), call.args))
+    arguments.update({k.arg: k.value for k in call.keywords})
+    given = arguments.get("given")
+    if isinstance(given, ast.Name):
+        given = constants[given.id]
+    return {p.name: p.default for p in config_parameters(
+        _resolve(imports, arguments["config_type"].id),
+        _static(arguments["prefix"], imports, constants) if "prefix" in arguments else "",
+        _static(arguments["names"], imports, constants) if "names" in arguments else None,
+        [_static(k, imports, constants) for k in given.keys] if given is not None else ())}
 
 
 def _is_declare(func: ast.expr, aliases: set[str]) -> bool:
@@ -98,7 +93,7 @@ def _is_declare(func: ast.expr, aliases: set[str]) -> bool:
 def read_node(path: Path) -> NodeSource:
     """The declarations of one node file."""
     tree = ast.parse(path.read_text(), filename=str(path))
-    imports = _imports(tree)
+    imports, constants = _imports(tree), _constants(tree)
     result = NodeSource(path)
     result.has_main = any(isinstance(n, ast.FunctionDef) and n.name == "main" for n in tree.body)
     aliases = {target.id for node in ast.walk(tree) if isinstance(node, ast.Assign)
@@ -120,14 +115,8 @@ def read_node(path: Path) -> NodeSource:
             except ValueError:
                 default = UNKNOWN
             result.parameters[node.args[0].value] = default
-        elif isinstance(func, ast.Name) and func.id == "fields" and node.args and isinstance(node.args[0], ast.Name):
-            result.parameters.update(dataclass_parameters(_resolve(imports, node.args[0].id)))
-        elif isinstance(func, ast.Name) and func.id in imports:
-            passes_declare = any(_is_declare(arg, aliases) for arg in node.args)
-            target = _resolve(imports, func.id)
-            if inspect.isfunction(target) and (passes_declare or "fields(" in inspect.getsource(target)):
-                for config_type in _walked_configs(target):
-                    result.parameters.update(dataclass_parameters(config_type))
+        elif isinstance(func, ast.Name) and func.id in imports and _resolve(imports, func.id) is declare_config:
+            result.parameters.update(_config_parameters(node, imports, constants))
     return result
 
 

@@ -1,8 +1,9 @@
 """What a ROS 2 Python launch file names, read with ast (launch and launch_ros cannot be installed here).
 
-Executables, the packages of external ones, config/launch paths built as `CONFIG / "..."`,
-topic names, declared launch arguments and the arguments passed to included launch files.
-Docstrings are skipped, so usage examples in them do not count as names the file uses.
+The executables of other packages, config/launch paths built as `CONFIG / "..."`, topic names,
+declared launch arguments and the arguments passed to included launch files. Docstrings are
+skipped, so usage examples in them do not count as names the file uses. Our own executables are
+chosen at launch time (graph.launch.py's OpaqueFunction): fake_launch.py runs the files for those.
 """
 
 from __future__ import annotations
@@ -16,7 +17,7 @@ from declared import PROJECT_ROOT
 
 LAUNCH_DIR = PROJECT_ROOT / "launch"
 ROOTS = {"CONFIG": PROJECT_ROOT / "config", "LAUNCH": PROJECT_ROOT / "launch", "ROOT": PROJECT_ROOT}
-EXECUTABLE = re.compile(r"^localnav-[a-z0-9]+(-[a-z0-9]+)*$")
+PACKAGE = "localnav_ros"
 TOPIC = re.compile(r"^/(localnav|zed|hydra|cmd_vel|api|tf)[A-Za-z0-9_/]*$")
 
 
@@ -32,7 +33,6 @@ class Include:
 class LaunchSource:
     path: Path
     tree: ast.Module
-    executables: set[str] = field(default_factory=set)
     external_nodes: list[tuple[str | None, str]] = field(default_factory=list)
     paths: list[Path] = field(default_factory=list)
     topics: set[str] = field(default_factory=set)
@@ -72,7 +72,6 @@ def read_launch(path: Path) -> LaunchSource:
     tree = ast.parse(path.read_text(), filename=str(path))
     source = LaunchSource(path, tree)
     constants = _constants(tree)
-    source.executables = {c for c in constants if EXECUTABLE.match(c)}
     source.topics = {c for c in constants if TOPIC.match(c)}
     for node in ast.walk(tree):
         if isinstance(node, ast.BinOp) and (found := _path(node)) is not None:
@@ -90,9 +89,9 @@ def read_launch(path: Path) -> LaunchSource:
         name = _call_name(node)
         if name == "Node":
             executable, package = _keyword(node, "executable"), _keyword(node, "package")
-            if isinstance(executable, ast.Constant) and not EXECUTABLE.match(executable.value):
-                source.external_nodes.append((package.value if isinstance(package, ast.Constant) else None,
-                                              executable.value))
+            if isinstance(package, ast.Constant) and package.value != PACKAGE:
+                source.external_nodes.append((package.value, executable.value if isinstance(
+                    executable, ast.Constant) else None))
         elif name == "DeclareLaunchArgument" and node.args and isinstance(node.args[0], ast.Constant):
             source.declared_arguments.add(node.args[0].value)
         elif name == "IncludeLaunchDescription":

@@ -6,9 +6,9 @@ transform, the node selection) that reading them cannot; the real run is on the 
 
 import numpy as np
 import pytest
-
 from declared import PROJECT_ROOT
 from fake_launch import run_launch
+
 from localnav_ros.geometry import make_transform
 
 LAUNCH = PROJECT_ROOT / "launch"
@@ -39,7 +39,7 @@ def test_the_handheld_rig_starts_the_camera_and_the_graph_without_planner_or_bri
     nodes = nodes_by_name(started)
     assert set(nodes) == CORE | {"scene_graph_builder", "segmenter"}
     assert all(n["parameters"][0] == str(CONFIG / "handheld.yaml") for n in nodes.values())
-    assert all(n["parameters"][-1]["use_sim_time"] is False and n["package"] is None for n in nodes.values())
+    assert all(n["parameters"][-1]["use_sim_time"] is False and n["package"] == "localnav_ros" for n in nodes.values())
     zed = zed_include(started)
     assert zed["camera_model"] == "zed2i" and zed["publish_tf"] == "true"
     assert (PROJECT_ROOT / zed["ros_params_override_path"]).is_file()

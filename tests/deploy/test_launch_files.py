@@ -1,14 +1,14 @@
-"""Static checks of launch/*.launch.py: they parse, and every executable, file, topic and argument they name exists.
+"""Checks of launch/*.launch.py: they parse, and every executable, file, topic and argument they name exists.
 
-launch and launch_ros are not installable here, so the files are read, not run; the Docker
-images are where they run (docs/DEPLOYMENT.md).
+launch and launch_ros are not installable here, so the files are read (launch_source.py) and
+run against a stand-in of the launch API (fake_launch.py, for the nodes they choose at launch
+time), not run on ROS; the Docker images are where they run (docs/DEPLOYMENT.md).
 """
 
 import ast
-import tomllib
 
-from declared import NODES_DIR, PROJECT_ROOT, topic_defaults
-from launch_source import LAUNCH_DIR
+from declared import PROJECT_ROOT, topic_defaults
+from launch_source import LAUNCH_DIR, PACKAGE
 
 EXPECTED_LAUNCH_FILES = {"graph.launch.py", "handheld.launch.py", "quadruped.launch.py", "replay.launch.py",
                          "hydra.launch.py"}
@@ -22,10 +22,6 @@ ZED_WRAPPER_ARGUMENTS = {"camera_name", "camera_model", "node_name", "config_pat
 """zed_wrapper's zed_camera.launch.py arguments (v5.x)."""
 
 
-def executable_file(executable: str):
-    return NODES_DIR / f"{executable.removeprefix('localnav-').replace('-', '_')}.py"
-
-
 def test_every_platform_has_a_launch_file_and_each_parses_with_a_launch_description(launches):
     assert set(launches) == EXPECTED_LAUNCH_FILES
     for name, source in launches.items():
@@ -33,24 +29,30 @@ def test_every_platform_has_a_launch_file_and_each_parses_with_a_launch_descript
         assert "generate_launch_description" in functions, name
 
 
-def test_every_localnav_executable_is_a_node_file_with_a_main(launches, nodes):
-    by_file = {s.path: s for s in nodes.values()}
-    for source in launches.values():
-        for executable in source.executables:
-            node = by_file.get(executable_file(executable))
-            assert node is not None, f"{source.path.name}: {executable} has no {executable_file(executable).name}"
-            assert node.has_main, f"{node.path.name} has no main() for the {executable} console script"
+def test_each_of_our_executables_is_the_node_of_its_name_with_a_main(started_everything, nodes):
+    for launch_name, started in started_everything.items():
+        for node in started.nodes:
+            if node["package"] != PACKAGE:
+                continue
+            assert node["name"] in nodes, f"{launch_name} starts {node['executable']}: no node of that name"
+            source = nodes[node["name"]]
+            assert node["executable"] == source.path.stem == node["name"], (launch_name, node)
+            assert source.has_main, f"{source.path.name} has no main() for the {node['executable']} executable"
 
 
-def test_the_graph_launch_file_starts_every_node_that_runs_on_rclpy(launches, nodes):
-    rclpy_nodes = {f"localnav-{s.path.stem.replace('_', '-')}" for s in nodes.values() if s.has_main}
-    assert launches["graph.launch.py"].executables == rclpy_nodes
+def test_the_graph_launch_file_starts_every_node_that_runs_on_rclpy(started_everything, nodes):
+    ours = {n["executable"] for n in started_everything["graph.launch.py"].nodes if n["package"] == PACKAGE}
+    assert ours == {s.path.stem for s in nodes.values() if s.has_main}
 
 
-def test_external_executables_come_from_their_packages(launches):
+def test_external_executables_come_from_their_packages(launches, started_everything):
     for source in launches.values():
         for package, executable in source.external_nodes:
             assert executable in EXTERNAL_PACKAGES.get(package, set()), (source.path.name, package, executable)
+    for launch_name, started in started_everything.items():
+        for node in started.nodes:
+            assert node["package"] == PACKAGE or node["executable"] in EXTERNAL_PACKAGES.get(node["package"], set()), (
+                launch_name, node)
 
 
 def test_every_config_and_launch_file_named_exists(launches):
@@ -92,11 +94,3 @@ def test_the_quadruped_file_switches_the_zed_odometry_tf_and_publishes_the_mount
     text = (LAUNCH_DIR / "quadruped.launch.py").read_text()
     for needed in ('"publish_tf"', '"publish_map_tf"', '"base_link"', '"zed_camera_link"', "static_transform_publisher"):
         assert needed in text
-
-
-def test_pyproject_installs_every_launch_executable_as_its_node_main(launches):
-    scripts = tomllib.loads((PROJECT_ROOT / "pyproject.toml").read_text())["project"].get("scripts", {})
-    wanted = {e: f"nodes.{executable_file(e).stem}:main" for s in launches.values() for e in s.executables}
-    missing = {e: target for e, target in wanted.items() if scripts.get(e) != target}
-    assert missing == {}, "add to [project.scripts] in pyproject.toml: " + ", ".join(
-        f'{e} = "{t}"' for e, t in sorted(missing.items()))

@@ -9,8 +9,8 @@ random one) and, while none is shipped, the SRU weights (an untrained checkpoint
 import importlib
 
 import pytest
-
 from declared import PROJECT_ROOT, ROS_BUILTIN_PARAMETERS
+
 from localnav_ros.runtime import InProcessRuntime, load_parameter_file
 
 CONFIG = PROJECT_ROOT / "config"
@@ -48,9 +48,10 @@ class RecordingRuntime(InProcessRuntime):
 @pytest.fixture(scope="session")
 def stand_ins(tmp_path_factory):
     """Parameter overrides, per node, for what this machine lacks."""
-    from localnav_ros.navigation.sru_model import DEFAULT_WEIGHTS, save_checkpoint
-    from localnav_ros.navigation.sru_policy import SruPolicy, SruPolicyConfig
     from tiny_models import save_tiny_segformer
+
+    from localnav_ros.planner.model import DEFAULT_WEIGHTS, save_checkpoint
+    from localnav_ros.planner.policy import SruPolicy, SruPolicyConfig
 
     overrides = {"segmenter": {"model_path": str(save_tiny_segformer(tmp_path_factory.mktemp("segformer"))),
                                "device": "cpu"}}

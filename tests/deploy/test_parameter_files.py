@@ -1,8 +1,8 @@
 """Parameter YAML per platform: loads as ROS would, names only nodes and parameters that exist, in their types."""
 
 import pytest
-
 from declared import PROJECT_ROOT, ROS_BUILTIN_PARAMETERS, UNKNOWN
+
 from localnav_ros.runtime import RuntimeGraphError, load_parameter_file
 from localnav_ros.runtime.parameters import coerce
 
@@ -32,9 +32,12 @@ def test_every_parameter_in_a_platform_file_is_declared_by_its_node_in_its_type(
 
 def test_the_static_reader_finds_parameters_of_every_declaration_shape(nodes):
     assert "style" in nodes["prompt_composer"].parameters                 # through the alias p = self.declare_parameter
-    assert nodes["scene_graph_builder"].parameters["voxel_size_m"] == 0.05  # fields(SceneGraphConfig)
-    assert nodes["navigator"].parameters["mode"] == "robot"              # config_defaults() walks NavigatorConfig
+    assert nodes["scene_graph_builder"].parameters["voxel_size_m"] == 0.05  # declare_config(..., SceneGraphConfig)
+    assert nodes["navigator"].parameters["mode"] == "robot"              # an enum, as its value
     assert nodes["vlm_decider"].parameters["llama_cpp.model_path"] == ""  # nested DeciderConfig, dotted
+    assert nodes["sru_planner"].parameters["max_deflection_deg"] == 25.0  # a module constant naming a radians field
+    assert nodes["prompt_composer"].parameters["frame_window_s"] == 40.0  # names given inline
+    assert "limits.max_forward_mps" not in nodes["a2_bridge"].parameters  # given by the node, not declared
     assert nodes["segmenter"].parameters["max_rate_hz"] == 2.0
 
 
@@ -54,6 +57,13 @@ def test_each_platform_file_configures_the_nodes_its_launch_file_starts():
     for name, node_names in expected.items():
         assert node_names <= set(load_parameter_file(CONFIG / name)), name
     assert "scene_graph_builder" not in load_parameter_file(CONFIG / "hydra.yaml")
+
+
+def test_every_file_that_runs_the_planner_on_the_quadruped_states_its_camera_mount():
+    # SafetyConfig's default offset is 0 (camera above base_link); the A2-W's front mount and the
+    # simulated quadruped's camera sit 0.3 m ahead, as launch/quadruped.launch.py's mount_x_m.
+    for name in ("quadruped.yaml", "sim.yaml", "replay.yaml"):
+        assert load_parameter_file(CONFIG / name)["sru_planner"]["camera_forward_offset_m"] == 0.3, name
 
 
 def test_the_navigator_mode_matches_who_moves_the_camera():

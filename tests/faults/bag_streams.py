@@ -19,8 +19,6 @@ from typing import Any
 import numpy as np
 
 from localnav_ros.bags import BagMessage, ReplayResult, read_bag, replay
-from localnav_ros.closedloop.graph import REPLAY_NODES, build_nodes
-from localnav_ros.closedloop.runner import CONFIG_DIR
 from localnav_ros.msgs import (
     image_to_numpy,
     make,
@@ -30,9 +28,11 @@ from localnav_ros.msgs import (
     stamp_to_ns,
 )
 from localnav_ros.msgs.compressed import decompress
+from localnav_ros.paths import CONFIG_DIR
 from localnav_ros.runtime import InProcessRuntime
 from localnav_ros.scene_graph.spark_io import from_dsg_bytes
 from localnav_ros.scene_graph.types import SceneGraph
+from nodes.registry import REPLAY_NODES, build_nodes
 
 BAG = Path(__file__).resolve().parents[2] / "bags" / "quadruped_person_chair"
 DEPTH = "/zed/zed_node/depth/depth_registered"

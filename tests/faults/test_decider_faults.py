@@ -16,12 +16,12 @@ from typing import Any
 import numpy as np
 import pytest
 
-from localnav_ros.closedloop.graph import REPLAY_NODES, build_nodes
 from localnav_ros.decider import DeciderError
 from localnav_ros.runtime import InProcessRuntime
+from nodes.registry import REPLAY_NODES, build_nodes
 from nodes.vlm_decider import VlmDeciderNode
 from tests.faults.bag_streams import GraphRun, bag_time_s, first_seconds, run_graph
-from tests.faults.chat_server import ChatServer
+from tests.faults.chat_server import ChatServer, Reply
 
 DECISION = "/localnav/decision"
 GOAL = "/localnav/point_goal"
@@ -79,6 +79,27 @@ def test_junk_empty_and_hallucinated_answers_are_invalid_with_reasons_then_the_f
 
 
 @pytest.mark.slow  # replays 30 s of the bag through five nodes
+def test_malformed_replies_and_http_errors_are_invalid_decisions_and_the_node_lives_on(server):
+    chat = server([Reply.of_json({"choices": [{"message": {"content": 5}}]}), Reply(200, b"<html>Bad Gateway</html>"),
+                   Reply.of_json({"usage": "n/a"}), Reply(418, b"I'm a teapot\n")])
+    chat.start()
+    run = run_with_server(chat)
+    assert run.callback_errors() == {}
+    decisions = run.taps[DECISION]
+    assert [d.valid for d in decisions] == [False, False, False, False, True]
+    reasons = [d.invalid_reason for d in decisions[:4]]
+    assert "choices[0].message.content = 5 (int), not a string" in reasons[0]
+    assert "answered with a body that is not JSON (JSONDecodeError), starting b'<html>" in reasons[1]
+    assert "answered without choices[0].message.content: {'usage': 'n/a'}" in reasons[2]
+    assert "answered HTTP 418: I'm a teapot; check" in reasons[3]
+    assert all("\n" not in reason for reason in reasons)
+    assert stamps_s(run, GOAL)[0] == stamps_s(run, DECISION)[3], "the fallback moves on without the decider"
+    (task,) = run.tasks()
+    assert task.succeeded and task.queries == 5
+    assert run.nodes["vlm_decider"].counts == {"valid": 1, "invalid": 4, "errors": 4}
+
+
+@pytest.mark.slow  # replays 30 s of the bag through five nodes
 def test_a_server_that_is_down_gives_invalid_decisions_the_fallback_then_recovery_once_it_is_up(server):
     chat = server([])
     failures = []
@@ -133,5 +154,15 @@ def test_a_gguf_header_followed_by_random_bytes_fails_at_start_up(tmp_path):
     path = tmp_path / "vlm.gguf"
     header = default_model_path().read_bytes()[:24]  # the embedded model's own valid header
     path.write_bytes(header + np.random.default_rng(0).integers(0, 256, 4 << 20, dtype=np.uint8).tobytes())
-    with pytest.raises(DeciderError, match=f"could not load model {path}"):
+    with pytest.raises(DeciderError, match=f"model file {path} has a truncated or corrupt GGUF header"):
         VlmDeciderNode(InProcessRuntime(), **{"backend": "llama_cpp", "llama_cpp.model_path": str(path)})
+
+
+def test_a_truncated_lora_adapter_fails_at_start_up_instead_of_crashing_at_the_first_decision(tmp_path):
+    pytest.importorskip("llama_cpp", reason="llama-cpp-python is not installed")
+    from localnav_ros.decider.llama_loading import EMBEDDED_ADAPTER_PATH
+
+    path = tmp_path / "adapter.gguf"
+    path.write_bytes(EMBEDDED_ADAPTER_PATH.read_bytes()[:-4096])
+    with pytest.raises(DeciderError, match=f"LoRA adapter file {path} is truncated: tensor '.*' ends at byte"):
+        VlmDeciderNode(InProcessRuntime(), **{"backend": "llama_cpp", "llama_cpp.lora_path": str(path)})

@@ -2,14 +2,21 @@ import numpy as np
 import pytest
 
 from localnav_ros.msgs import (
-    TYPESTORE, MsgError, deserialize, make, msg_type, rihs01, schema_files, serialize,
+    MsgError,
+    deserialize,
+    make,
+    msg_type,
+    rihs01,
+    schema_files,
+    serialize,
+    typestore,
 )
 
 
 def test_every_schema_file_is_registered_in_the_typestore():
     names = set(schema_files())
     assert {"localnav_msgs/msg/Prompt", "hydra_msgs/msg/DsgUpdate", "unitree_api/msg/Request"} <= names
-    assert names <= set(TYPESTORE.fielddefs)
+    assert names <= set(typestore().fielddefs)
 
 
 def test_make_fills_unspecified_fields_with_ros_defaults():

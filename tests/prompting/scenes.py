@@ -5,7 +5,8 @@ from __future__ import annotations
 import numpy as np
 
 from localnav_ros.geometry import R_BODY_OPTICAL, make_transform
-from localnav_ros.prompting import CameraFrame, HistoryEntry, Outcome
+from localnav_ros.navigator.history import HistoryEntry, Outcome
+from localnav_ros.prompting import CameraFrame
 from localnav_ros.scene_graph.types import ObjectNode, RoomNode, SceneGraph
 
 K_640 = np.array([[320.0, 0.0, 319.5], [0.0, 320.0, 179.5], [0.0, 0.0, 1.0]])

@@ -10,9 +10,9 @@ import numpy as np
 import pytest
 
 from localnav_ros.prompting import Composer
-from localnav_ros.scene_graph.labelspace import load_labelspace
 from localnav_ros.scene_graph.spark_io import load_scene_graph
 from localnav_ros.scene_graph.types import SceneGraph
+from localnav_ros.vocab import load_labelspace
 from tests.prompting.scenes import camera_at, grey_frame
 
 

@@ -41,3 +41,22 @@ def test_a_missing_graph_file_is_reported_not_raised(tmp_path: Path, capsys: pyt
     code = run_command(["prompt", "--dsg", str(tmp_path / "none.json"), "--goal", "a sofa"])
     assert code == 1
     assert "does not exist" in capsys.readouterr().err
+
+
+def test_stdout_holds_only_the_prompt_while_spark_dsg_warns_on_stderr(realdata: Path,
+                                                                     capfd: pytest.CaptureFixture[str]) -> None:
+    code = run_command(["prompt", "--dsg", str(realdata / "spark_dsg" / "apartment_dsg.json"), "--goal", "a lamp"])
+    out, err = capfd.readouterr()
+    assert code == 0
+    assert out.startswith("ROLE:") and "SPARK-DSG" not in out
+    assert "outdated encoding" in err
+
+
+def test_a_truncated_json_graph_is_reported_on_one_line(realdata: Path, tmp_path: Path,
+                                                       capsys: pytest.CaptureFixture[str]) -> None:
+    path = tmp_path / "cut.json"
+    path.write_bytes((realdata / "spark_dsg" / "apartment_dsg.json").read_bytes()[:4096])
+    code = run_command(["prompt", "--dsg", str(path), "--goal", "a sofa"])
+    out, err = capsys.readouterr()
+    assert code == 1 and out == ""
+    assert err.startswith(f"error: {path} is truncated or not JSON: ") and err.count("\n") == 1

@@ -16,7 +16,6 @@ from hypothesis.extra import numpy as hnp
 
 from localnav_ros.geometry import matrix_to_quat, pose_to_matrix
 from localnav_ros.msgs import (
-    TYPESTORE,
     depth_to_metres,
     deserialize,
     header,
@@ -28,6 +27,7 @@ from localnav_ros.msgs import (
     schema_files,
     serialize,
     stamp_to_ns,
+    typestore,
 )
 from localnav_ros.msgs.compressed import DEPTH_MAX_M, DEPTH_QUANTIZATION, compress_colour, compress_depth, decompress
 
@@ -69,8 +69,8 @@ def _field(nodetype: int, detail) -> st.SearchStrategy:  # noqa: ANN001 - a rosb
 
 def messages(typename: str) -> st.SearchStrategy:
     """Any message of typename, every field drawn from its definition."""
-    _, fields = TYPESTORE.fielddefs[typename]
-    return st.builds(TYPESTORE.types[typename], **{name: _field(*spec) for name, spec in fields})
+    _, fields = typestore().fielddefs[typename]
+    return st.builds(typestore().types[typename], **{name: _field(*spec) for name, spec in fields})
 
 
 def same(a, b) -> bool:  # noqa: ANN001 - two rosbags messages or field values

@@ -2,6 +2,7 @@ import pytest
 
 from localnav_ros.msgs import make
 from localnav_ros.runtime import LATCHED_QOS, InProcessRuntime, Node, QoS, RuntimeGraphError
+from localnav_ros.runtime.diagnostics import ERROR, OK, WARN
 
 
 class Talker(Node):
@@ -147,6 +148,36 @@ def test_a_parameter_of_the_wrong_type_is_refused(tmp_path):
         Talker(InProcessRuntime(parameter_files=[path]))
 
 
+def test_a_misspelt_parameter_is_refused_naming_its_node_and_the_closest_declared_name(tmp_path):
+    path = tmp_path / "params.yaml"
+    path.write_text("/**:\n  ros__parameters:\n    use_sim_time: true\n"
+                    "talker:\n  ros__parameters:\n    rate_hz: 5\n    rate_hzz: 5\n")
+    rt = InProcessRuntime(parameter_files=[path])
+    Talker(rt, topik="x")
+    with pytest.raises(RuntimeGraphError) as error:
+        rt.check_parameters()
+    message = str(error.value)
+    assert "node 'talker' has no parameter 'rate_hzz'; did you mean 'rate_hz'?" in message
+    assert "no parameter 'topik'; did you mean 'topic'?" in message
+
+
+def test_a_parameter_for_every_node_must_be_declared_by_one(tmp_path):
+    path = tmp_path / "params.yaml"
+    path.write_text("/**:\n  ros__parameters:\n    topic: shared\n    tpoic: x\n")
+    rt = InProcessRuntime(parameter_files=[path])
+    Talker(rt)
+    with pytest.raises(RuntimeGraphError, match=r"no node has the parameter 'tpoic' given to every node"):
+        rt.check_parameters()
+
+
+def test_declared_parameters_and_sections_of_absent_nodes_pass(tmp_path):
+    path = tmp_path / "params.yaml"
+    path.write_text("talker:\n  ros__parameters:\n    rate_hz: 5\nlistener:\n  ros__parameters:\n    depth: 3\n")
+    rt = InProcessRuntime(parameter_files=[path])
+    Talker(rt)
+    rt.check_parameters()
+
+
 def test_a_malformed_parameter_file_names_itself(tmp_path):
     path = tmp_path / "bad.yaml"
     path.write_text("talker:\n  rate_hz: 5\n")
@@ -161,3 +192,43 @@ def test_a_tap_subscribed_before_any_node_does_not_fix_the_topic_type():
     Talker(rt, rate_hz=2.0)
     rt.spin_until(500_000_000)
     assert heard == ["1@500000000"]
+
+
+def diagnostics_by_node(reports) -> dict:
+    """node name -> its DiagnosticStatus reports, in order."""
+    by_node = {}
+    for array in reports:
+        for status in array.status:
+            by_node.setdefault(status.name, []).append(status)
+    return by_node
+
+
+def test_every_node_reports_input_rate_errors_and_latency_on_diagnostics_once_a_second():
+    rt = InProcessRuntime()
+    Listener(rt, fail_on="3")
+    reports = []
+    rt.subscribe("/diagnostics", reports.append)
+    for i in range(5):
+        rt.publish("/chatter", make("std_msgs/msg/String", data=str(i)), 100_000_000 * (i + 1))
+    rt.spin_until(2_000_000_000)
+    first, second = diagnostics_by_node(reports)["listener"]
+    values = {kv.key: kv.value for kv in first.values}
+    assert first.level == ERROR and "latest on /chatter: ValueError: bad message" in first.message
+    assert (values["/chatter: rate_hz"], values["/chatter: errors"], values["/chatter: dropped"]) == ("5.00", "1", "0")
+    assert float(values["/chatter: mean_ms"]) >= 0.0 and values["timer _publish_diagnostics: errors"] == "0"
+    assert second.level == OK and second.message == "ok"
+    assert {kv.key: kv.value for kv in second.values}["/chatter: rate_hz"] == "0.00"
+    assert rt.stats().published["/diagnostics"] == 2
+
+
+def test_a_subscription_that_drops_messages_is_reported_as_a_warning():
+    rt = InProcessRuntime()
+    Listener(rt, depth=1)
+    reports = []
+    rt.subscribe("/diagnostics", reports.append)
+    for i in range(3):
+        rt.publish("/chatter", make("std_msgs/msg/String", data=str(i)), 100)
+    rt.spin_until(1_000_000_000)
+    (status,) = diagnostics_by_node(reports)["listener"]
+    assert status.level == WARN and status.message.endswith("on /chatter")
+    assert {kv.key: kv.value for kv in status.values}["/chatter: dropped"] == "2"

@@ -5,8 +5,9 @@ from dataclasses import dataclass
 import numpy as np
 import pytest
 
-from localnav_ros.scene_graph import Frame, PinholeCamera, SceneGraphBuilder, SceneGraphConfig, load_labelspace
-from localnav_ros.scene_graph.evaluation import TourRecord, camera_pose, render_tour, tour_poses
+from localnav_ros.scene_graph import Frame, PinholeCamera, SceneGraphBuilder, SceneGraphConfig
+from localnav_ros.sim.graph_scoring import TourRecord, camera_pose, render_tour, tour_poses
+from localnav_ros.vocab import load_labelspace
 
 # A quarter-resolution ZED2i (640x360 / 2): the builder is resolution independent, tests stay fast.
 SIM_CAMERA = PinholeCamera(320, 180, 131.0, 131.0, 160.0, 90.0)

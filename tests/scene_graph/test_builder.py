@@ -3,16 +3,10 @@
 import numpy as np
 import pytest
 
-from localnav_ros.scene_graph import (
-    Frame,
-    FrameStatus,
-    SceneGraphBuilder,
-    SceneGraphConfig,
-    SceneGraphError,
-    load_labelspace,
-)
+from localnav_ros.scene_graph import Frame, FrameStatus, SceneGraphBuilder, SceneGraphConfig, SceneGraphError
+from localnav_ros.vocab import load_labelspace
 
-from .conftest import S, SMALL_CAMERA, wall_frame
+from .conftest import SMALL_CAMERA, S, wall_frame
 
 
 @pytest.fixture

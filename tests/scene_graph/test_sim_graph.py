@@ -6,10 +6,11 @@ import math
 import numpy as np
 import pytest
 
-from localnav_ros.navigation.navigator_goals import FreeSpace
-from localnav_ros.scene_graph import SceneGraphBuilder, SceneGraphConfig, from_dsg_bytes, load_labelspace, to_dsg_bytes
-from localnav_ros.scene_graph.evaluation import render_tour, score, tour_poses
+from localnav_ros.navigator.goals import FreeSpace
+from localnav_ros.scene_graph import SceneGraphBuilder, SceneGraphConfig, from_dsg_bytes, to_dsg_bytes
+from localnav_ros.sim.graph_scoring import render_tour, score, tour_poses
 from localnav_ros.sim.home import generate_home
+from localnav_ros.vocab import load_labelspace
 
 from .conftest import SIM_CAMERA
 

@@ -13,12 +13,11 @@ from localnav_ros.scene_graph import (
     SceneGraph,
     SceneGraphError,
     from_dsg_bytes,
-    load_labelspace,
     load_scene_graph,
     to_dsg_bytes,
-    to_marker_array,
     to_spark_dsg,
 )
+from localnav_ros.vocab import load_labelspace
 
 
 def small_graph() -> SceneGraph:
@@ -75,8 +74,18 @@ def test_a_missing_graph_file_raises_naming_it(tmp_path):
         load_scene_graph(tmp_path / "nope.json")
 
 
-def test_markers_clear_then_draw_rooms_objects_and_frontiers():
-    markers = to_marker_array(small_graph(), "odom").markers
-    assert markers[0].action == 3
-    assert [m.ns for m in markers[1:]] == ["rooms", "room_labels", "objects", "object_labels", "frontiers"]
-    assert markers[4].text == "O3 chair" and markers[1].header.frame_id == "odom"
+
+def test_a_truncated_json_graph_file_is_reported_as_truncated_on_one_line(realdata, tmp_path):
+    text = (realdata / "spark_dsg" / "apartment_dsg.json").read_bytes()
+    path = tmp_path / "cut.json"
+    path.write_bytes(text[: len(text) // 2])
+    with pytest.raises(SceneGraphError, match=r"cut\.json is truncated or not JSON: ") as caught:
+        load_scene_graph(path)
+    assert "\n" not in str(caught.value) and "json.exception" not in str(caught.value)
+
+
+def test_loading_a_graph_prints_spark_dsgs_warnings_on_stderr_not_stdout(realdata, capfd):
+    load_scene_graph(realdata / "spark_dsg" / "apartment_dsg.json")
+    out, err = capfd.readouterr()
+    assert out == ""
+    assert "outdated encoding" in err

@@ -8,8 +8,7 @@ import pytest
 
 from localnav_ros.scene_graph import Frame, PinholeCamera, SceneGraphConfig, SceneGraphError
 from localnav_ros.scene_graph.voxel_map import NO_LABEL, VoxelMap
-
-from localnav_ros.scene_graph.evaluation import camera_pose
+from localnav_ros.sim.graph_scoring import camera_pose
 
 from .conftest import SMALL_CAMERA, wall_frame
 

@@ -3,7 +3,6 @@
 import numpy as np
 import pytest
 
-from localnav_ros.scene_graph.labelspace import load_labelspace
 from localnav_ros.segmentation import (
     DEFAULT_MAPPING,
     SegmentationError,
@@ -11,6 +10,7 @@ from localnav_ros.segmentation import (
     load_mapping_table,
     normalise_name,
 )
+from localnav_ros.vocab import load_labelspace
 
 LABELSPACE = load_labelspace()
 

@@ -2,13 +2,12 @@
 
 import numpy as np
 import pytest
+from tiny_models import EXPECTED_LUT
 
 from localnav_ros.msgs import header, image_to_numpy, numpy_to_image
 from localnav_ros.runtime import InProcessRuntime
-from localnav_ros.scene_graph.labelspace import load_labelspace
 from localnav_ros.segmentation import SegmentationError, SegmenterConfig, SemanticSegmenter
-
-from tiny_models import EXPECTED_LUT
+from localnav_ros.vocab import load_labelspace
 
 S = 1_000_000_000
 LABEL_SPACE_IDS = set(load_labelspace().names)

@@ -5,8 +5,16 @@ import math
 import numpy as np
 import pytest
 
-from localnav_ros.sim import NavGrid, SimError
-from localnav_ros.sim.agents import BodyPose, HandheldAgent, QuadrupedAgent, QuadrupedConfig, camera_pose, teleport_poses
+from localnav_ros.grid import NavGrid
+from localnav_ros.sim import SimError
+from localnav_ros.sim.agents import (
+    BodyPose,
+    HandheldAgent,
+    QuadrupedAgent,
+    QuadrupedConfig,
+    camera_pose,
+    teleport_poses,
+)
 from localnav_ros.sim.routes import floor_grids, plan_route, route_length_m
 
 

@@ -3,9 +3,10 @@
 import numpy as np
 import pytest
 
-from localnav_ros.scene_graph.labelspace import load_labelspace
-from localnav_ros.sim import NavGrid, SimError, generate_home
+from localnav_ros.sim import SimError, generate_home
 from localnav_ros.sim.priors import ATTR_AT_TABLE, ATTR_PERSON_ON_CHAIR
+from localnav_ros.sim.routes import home_grid
+from localnav_ros.vocab import load_labelspace
 
 
 def _connected(n_nodes: list[int], edges: list[tuple[int, int]]) -> bool:
@@ -71,7 +72,7 @@ def test_every_door_lies_on_the_boundary_of_both_its_rooms(homes):
 
 def test_every_object_is_reachable_within_one_metre_from_every_door(homes):
     for h in homes:
-        grid = NavGrid.from_home(h)
+        grid = home_grid(h)
         field = grid.distance_field([h.doors[0].position_m[:2]])
         rows, cols = np.nonzero(np.isfinite(field))
         x = grid.origin_xy_m[0] + (cols + 0.5) * grid.resolution_m
@@ -112,7 +113,7 @@ def test_two_floor_home_has_reachable_stair_ends_on_both_floors(two_floor_home):
     assert h.n_floors == 2 and len(h.stairs) == 1
     s = h.stairs[0]
     for floor, end in ((0, s.bottom_xy_m), (1, s.top_xy_m)):
-        grid = NavGrid.from_home(h, floor=floor)
+        grid = home_grid(h, floor=floor)
         door = next(d for d in h.doors if h.room(d.room_ids[0]).floor == floor)
         assert grid.is_free(end)
         assert np.isfinite(grid.geodesic_m(end, door.position_m[:2]))

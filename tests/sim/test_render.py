@@ -4,8 +4,9 @@ import numpy as np
 import pytest
 
 from localnav_ros.geometry import R_BODY_OPTICAL, invert, make_transform
-from localnav_ros.sim import ZED2I_640X360, Box, Home, NavGrid, Renderer, SimError, SimObject
+from localnav_ros.sim import ZED2I_640X360, Box, Home, Renderer, SimError, SimObject
 from localnav_ros.sim.boxes import boxes_to_mesh
+from localnav_ros.sim.routes import home_grid
 
 
 def _pose(x: float, y: float, z: float, yaw: float) -> np.ndarray:
@@ -55,7 +56,7 @@ def test_rays_that_hit_nothing_are_infinite_and_unlabelled():
 
 def test_labelled_pixels_back_project_into_their_objects_box(homes):
     h = homes[1]
-    grid = NavGrid.from_home(h)
+    grid = home_grid(h)
     renderer = Renderer(h, ZED2I_640X360)
     K = ZED2I_640X360
     checked = 0
@@ -86,7 +87,7 @@ def test_inverse_pose_round_trip_is_identity():
 
 def test_subsampled_casting_matches_a_ray_per_pixel(homes):
     h = homes[3]
-    grid = NavGrid.from_home(h)
+    grid = home_grid(h)
     exact, fast = Renderer(h, ZED2I_640X360, subsample=1), Renderer(h, ZED2I_640X360)
     for o in h.objects[:4]:
         x, y = grid.nearest_free((o.position_m[0] - 1.5, o.position_m[1] + 0.5))

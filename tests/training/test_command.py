@@ -4,7 +4,7 @@ import argparse
 
 import pytest
 
-from localnav_ros.commands import train
+from localnav_ros.commands import options, train
 from localnav_ros.training import TrainingError
 
 
@@ -22,7 +22,7 @@ def test_traces_with_no_episodes_or_a_bad_decider_param_fails_with_the_remedy(tm
 
 
 def test_decider_params_keep_yaml_types():
-    assert train.parse_decider_params(["openai.base_url=http://h:8080/v1", "sampling.temperature=0.2"]) == {
+    assert options.parse_decider_params(["openai.base_url=http://h:8080/v1", "sampling.temperature=0.2"]) == {
         "openai.base_url": "http://h:8080/v1", "sampling.temperature": 0.2,
     }
 

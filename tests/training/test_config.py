@@ -40,8 +40,8 @@ def test_quantize_config_names_the_three_paper_types():
     assert config_from_yaml(QuantizeConfig, CONFIG_DIR / "quantize.yaml").types == ("Q8_0", "Q4_K_M", "IQ4_XS")
 
 
-def test_an_unknown_key_is_an_error_naming_it():
-    with pytest.raises(TrainingError, match=r"unknown SftConfig keys \['learning_rat'\]"):
+def test_an_unknown_key_is_an_error_naming_it_and_the_closest_valid_key():
+    with pytest.raises(TrainingError, match=r"unknown SftConfig keys \['learning_rat'\]; did you mean 'learning_rate'"):
         config_from_dict(SftConfig, {"learning_rat": 1e-3})
 
 

@@ -58,7 +58,7 @@ def test_a_late_episode_hands_over_where_the_teacher_would_stop():
 
 
 def test_an_episode_with_more_than_one_goal_is_refused():
-    from localnav_ros.closedloop.scenarios import scenario
+    from localnav_ros.harness.scenarios import scenario
 
     home, task = scenario("handheld_four_targets").build(0)
     with pytest.raises(TrainingError, match="4 goals"):

@@ -14,9 +14,9 @@ import cv2
 import numpy as np
 import pytest
 
-from localnav_ros.closedloop.scenarios import episode_tasks
 from localnav_ros.decider import DecisionInput, parse_answer
-from localnav_ros.decider.messages import build_messages
+from localnav_ros.decider.chat import build_messages
+from localnav_ros.harness.scenarios import episode_tasks
 from localnav_ros.msgs import image_to_rgb, make, numpy_to_image
 from localnav_ros.runtime import InProcessRuntime
 from localnav_ros.training import (

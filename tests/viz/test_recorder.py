@@ -1,16 +1,24 @@
-"""A rerun recording of a short in-process run holds every entity, read back with rerun's own reader."""
+"""A rerun recording of a short in-process run holds every entity and the viewer layout, read back
+with rerun's own reader, in a file or at a viewer the recording connects to."""
+
+import socket
+from pathlib import Path
 
 import numpy as np
 import pytest
+import rerun as rr
 from rerun.chunk import RrdReader
 
+from localnav_ros import cli
+from localnav_ros.commands import run as run_command
 from localnav_ros.msgs import header, make, matrix_to_pose_msg, numpy_to_image
 from localnav_ros.runtime import InProcessRuntime
 from localnav_ros.scene_graph.spark_io import to_dsg_bytes
 from localnav_ros.scene_graph.types import Frontier, ObjectNode, PlaceNode, RoomNode, SceneGraph
-from localnav_ros.viz import RecorderTopics, VizError, attach_rerun
+from localnav_ros.viz import RecorderTopics, VizError, attach_rerun, viewer_url
 
 S = 1_000_000_000
+BAG = Path(__file__).resolve().parents[2] / "bags" / "quadruped_person_chair"
 
 
 def graph() -> SceneGraph:
@@ -63,9 +71,9 @@ EXPECTED_PATHS = {
 }
 
 
-def record(path) -> object:
+def record(path, **options) -> object:
     runtime = InProcessRuntime()
-    recorder = attach_rerun(runtime, path)
+    recorder = attach_rerun(runtime, path, **options)
     for topic, msg, stamp_ns in messages():
         runtime.publish(topic, msg, stamp_ns)
     runtime.spin_until(6 * S)
@@ -128,3 +136,103 @@ def test_camera_frames_closer_than_the_image_period_are_skipped(tmp_path):
     runtime.spin_until(3 * S)
     recorder.close()
     assert recorder.counts["depth"] == 2 and recorder.skipped["depth"] == 4
+
+
+LAYOUT = {
+    ("2D", "camera", "camera"), ("2D", "depth", "camera/depth"), ("2D", "set-of-marks", "prompt/image"),
+    ("2D", "panorama", "prompt/panorama"), ("3D", "scene graph", "world"), ("TextDocument", "prompt", "text/prompt"),
+    ("TextDocument", "response", "text/response"), ("TextLog", "decisions", "text"),
+    ("TimeSeries", "cmd_vel", "commands/cmd_vel"),
+}
+"""(view class, name, origin) of every view the blueprint lays out."""
+
+
+def views(path) -> set[tuple[str, str, str]]:
+    """The views of the .rrd file's blueprint, read back with rerun's reader."""
+    reader = RrdReader(path)
+    (store,) = reader.blueprints()
+    found = set()
+    for chunk in reader.stream(store=store).to_chunks():
+        batch = chunk.to_record_batch()
+        if "ViewBlueprint:class_identifier" in batch.schema.names:
+            columns = ("class_identifier", "display_name", "space_origin")
+            found.add(tuple(batch.column(f"ViewBlueprint:{c}").to_pylist()[-1][0] for c in columns))
+    return found
+
+
+def test_the_recording_carries_the_viewer_layout(tmp_path):
+    record(tmp_path / "run.rrd")
+    assert views(tmp_path / "run.rrd") == LAYOUT
+
+
+class FakeGrpcSink:
+    """Stands in for rr.GrpcSink: keeps the URL and writes what the viewer would get to a file."""
+
+    urls: list[str] = []
+    folder: Path
+
+    def __new__(cls, url=None):
+        cls.urls.append(url)
+        return rr.FileSink(str(cls.folder / "viewer.rrd"))
+
+
+@pytest.fixture
+def viewer(tmp_path, monkeypatch):
+    FakeGrpcSink.urls, FakeGrpcSink.folder = [], tmp_path
+    monkeypatch.setattr(rr, "GrpcSink", FakeGrpcSink)
+    return FakeGrpcSink
+
+
+def test_a_connect_address_streams_the_recording_and_its_layout_to_that_viewer(tmp_path, viewer):
+    runtime = InProcessRuntime()
+    recorder = attach_rerun(runtime, None, connect="192.168.1.20")
+    for topic, msg, stamp_ns in messages():
+        runtime.publish(topic, msg, stamp_ns)
+    runtime.spin_until(6 * S)
+    recorder.close()
+    assert viewer.urls == ["rerun+http://192.168.1.20:9876/proxy"]
+    assert EXPECTED_PATHS <= set(RrdReader(tmp_path / "viewer.rrd").stream().collect().schema().entity_paths())
+    assert views(tmp_path / "viewer.rrd") == LAYOUT
+
+
+@pytest.mark.parametrize("address, url", [
+    ("laptop", "rerun+http://laptop:9876/proxy"), ("10.0.0.5:9877", "rerun+http://10.0.0.5:9877/proxy"),
+    ("rerun+https://viewer.lab:443/proxy", "rerun+https://viewer.lab:443/proxy"),
+])
+def test_a_viewer_address_becomes_its_grpc_url(address, url):
+    assert viewer_url(address) == url
+
+
+@pytest.mark.parametrize("address", ["http://laptop:9876/proxy", "rerun+http://laptop:9876", "laptop:port", ":9876"])
+def test_a_viewer_address_that_is_no_address_is_refused_with_the_forms_it_takes(address):
+    with pytest.raises(VizError, match=r"neither HOST\[:PORT\] \(e.g. 192.168.1.20:9876\) nor a rerun\+http://"):
+        viewer_url(address)
+
+
+def test_localnav_replay_passes_rerun_connect_on_to_the_viewer(tmp_path, viewer, capsys):
+    code = cli.main(["replay", str(BAG), "--decider", "replay", "--out", str(tmp_path / "out"),
+                     "--rerun-connect", "127.0.0.1:9877"])
+    assert code == 0, capsys.readouterr().err
+    assert viewer.urls == ["rerun+http://127.0.0.1:9877/proxy"]
+    assert "/world/scene_graph/objects" in RrdReader(tmp_path / "viewer.rrd").stream().collect().schema().entity_paths()
+
+
+def test_localnav_run_passes_rerun_connect_on_to_the_harness(monkeypatch):
+    passed = {}
+    monkeypatch.setattr(run_command, "episode_tasks", lambda split, episodes, seed: [])
+    monkeypatch.setattr(run_command, "run_tasks", lambda *args: passed.setdefault("args", args))
+    monkeypatch.setattr(run_command, "summary_table", lambda content, out: "")
+    args = cli.build_parser().parse_args(["run", "--rerun-connect", "laptop:9877"])
+    assert args.run(args) == 0
+    assert passed["args"][-2:] == (None, "rerun+http://laptop:9877/proxy")
+
+
+@pytest.mark.slow
+def test_a_viewer_that_cannot_be_reached_costs_a_warning_and_the_file_is_complete(tmp_path, caplog):
+    with socket.socket() as probe:  # a port on this machine that nothing listens on
+        probe.bind(("127.0.0.1", 0))
+        port = probe.getsockname()[1]
+    recorder = record(tmp_path / "run.rrd", connect=f"127.0.0.1:{port}")
+    assert "missed the end of the recording" in caplog.text
+    assert EXPECTED_PATHS <= set(RrdReader(tmp_path / "run.rrd").stream().collect().schema().entity_paths())
+    assert recorder.counts["decision"] == 1
