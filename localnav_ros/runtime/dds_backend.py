@@ -45,7 +45,7 @@ from localnav_ros.runtime.dds_wire import RawReader, RawWriter, import_cyclonedd
 from localnav_ros.runtime.diagnostics import CallbackFigures, CallbackStats, run_counted
 from localnav_ros.runtime.errors import RuntimeGraphError
 from localnav_ros.runtime.inprocess import resolve_topic
-from localnav_ros.runtime.parameters import coerce, load_parameter_file, parameters_for
+from localnav_ros.runtime.parameters import NodeParameters, load_parameter_file, undeclared_parameters
 
 CLOCK_TOPIC = "/clock"
 CLOCK_TYPE = "rosgraph_msgs/msg/Clock"
@@ -107,7 +107,7 @@ class DdsNodeBackend:
 
     def __init__(self, runtime: DdsRuntime, name: str, overrides: dict[str, Any]) -> None:
         self._runtime, self._name = runtime, name
-        self._values = {**parameters_for(runtime.parameter_files, name), **overrides}
+        self.parameters = NodeParameters(runtime.parameter_files, name, overrides)
         self._logger = logging.getLogger(f"localnav.{name}")
         self._publishers: list[_Publisher] = []
         self.subscriptions: list[_Subscription] = []
@@ -117,13 +117,13 @@ class DdsNodeBackend:
         """Timers due at one instant run in the order they were scheduled, as in-process."""
         self.progress = ProgressReport(name)
         self.reported_published: Counter = Counter()
-        self.use_sim_time = bool(coerce("use_sim_time", self._values.get("use_sim_time", False), False))
+        self.use_sim_time = bool(self.parameters.declare("use_sim_time", False))
         self.sim_now_ns: int | None = None
         if self.use_sim_time:
             self.clock_reader = RawReader(runtime.participant, CLOCK_TOPIC, CLOCK_TYPE, CLOCK_QOS)
 
     def declare_parameter(self, name: str, default: Any) -> Any:
-        return coerce(name, self._values.get(name, default), default)
+        return self.parameters.declare(name, default)
 
     def create_publisher(self, typename: str, topic: str, qos: QoS) -> _Publisher:
         resolved = self._runtime.remap(resolve_topic(topic, self._name))
@@ -232,6 +232,11 @@ class DdsRuntime:
         self._backends.append(backend)
         return backend
 
+    def check_parameters(self) -> None:
+        """Refuse parameters this process's nodes never declared (runtime.parameters.undeclared_parameters).
+        Wildcard (/**) ones are not checked: the node that declares one may run in another process."""
+        undeclared_parameters({b._name: b.parameters for b in self._backends}, {})
+
     def remap(self, topic: str) -> str:
         return self.remappings.get(topic, topic)
 
@@ -336,6 +341,7 @@ def run_node(node_class: Callable[..., Any], runtime: DdsRuntime, overrides: dic
         try:
             node = node_class(runtime, **(overrides or {}))
             try:
+                runtime.check_parameters()
                 if on_ready is not None:
                     on_ready(node)
                 runtime.spin(stop.is_set)

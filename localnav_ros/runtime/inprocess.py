@@ -11,7 +11,6 @@ their order.
 
 from __future__ import annotations
 
-import difflib
 import heapq
 import itertools
 import logging
@@ -24,13 +23,9 @@ from typing import Any
 from localnav_ros.runtime.api import QoS
 from localnav_ros.runtime.diagnostics import CallbackFigures, CallbackStats, run_counted
 from localnav_ros.runtime.errors import RuntimeGraphError
-from localnav_ros.runtime.parameters import coerce, load_parameter_file, parameters_for
+from localnav_ros.runtime.parameters import NodeParameters, load_parameter_file, undeclared_parameters
 
 _log = logging.getLogger(__name__)
-
-
-BUILT_IN_PARAMETERS = frozenset({"use_sim_time"})
-"""Parameters every rclpy node declares itself."""
 
 
 def resolve_topic(topic: str, node_name: str = "") -> str:
@@ -92,19 +87,12 @@ class _Publisher:
 class _NodeBackend:
     def __init__(self, runtime: InProcessRuntime, name: str, overrides: dict[str, Any]) -> None:
         self._runtime, self._name = runtime, name
-        self._values = {**parameters_for(runtime.parameter_files, name), **overrides}
-        self._own = set(runtime.parameter_files.get(name, {})) | set(overrides)
-        self.declared: set[str] = set()
+        self.parameters = NodeParameters(runtime.parameter_files, name, overrides)
         self._subscriptions: list[_Subscription] = []
         self._timers: list[_Timer] = []
 
     def declare_parameter(self, name: str, default: Any) -> Any:
-        self.declared.add(name)
-        return coerce(name, self._values.get(name, default), default)
-
-    def undeclared(self) -> list[str]:
-        """Parameters given to this node by name (file section or override) that it never declared."""
-        return sorted(self._own - self.declared - BUILT_IN_PARAMETERS)
+        return self.parameters.declare(name, default)
 
     def create_publisher(self, typename: str, topic: str, qos: QoS) -> _Publisher:
         return self._runtime._add_publisher(self._runtime.remap(resolve_topic(topic, self._name)), typename, qos)
@@ -183,24 +171,10 @@ class InProcessRuntime:
         return backend
 
     def check_parameters(self) -> None:
-        """Refuse parameters the graph's nodes never declared: a misspelt key in a parameter file,
-        an override or a --decider-param would otherwise be ignored without a word (rclpy ignores
-        undeclared file parameters too). Call it once the graph is built.
-
-        Raises:
-            RuntimeGraphError: naming each unknown parameter, its node and the closest declared name.
-        """
-        problems = []
-        for name, backend in self._nodes.items():
-            for key in backend.undeclared():
-                close = difflib.get_close_matches(key, sorted(backend.declared), n=1)
-                hint = f"; did you mean {close[0]!r}?" if close else ""
-                problems.append(f"node {name!r} has no parameter {key!r}{hint}")
-        declared_anywhere = set().union(*(b.declared for b in self._nodes.values())) | BUILT_IN_PARAMETERS
-        for key in sorted(set(self.parameter_files.get("/**", {})) - declared_anywhere):
-            problems.append(f"no node has the parameter {key!r} given to every node (/**)")
-        if problems:
-            raise RuntimeGraphError("unknown parameters: " + "; ".join(problems))
+        """Refuse parameters the graph's nodes never declared (runtime.parameters.undeclared_parameters):
+        a misspelt key in a parameter file, an override or a --decider-param would otherwise be
+        ignored without a word. Call it once the graph is built."""
+        undeclared_parameters({name: b.parameters for name, b in self._nodes.items()}, self.parameter_files)
 
     def remap(self, topic: str) -> str:
         return self.remappings.get(topic, topic)

@@ -8,6 +8,7 @@ the dataclass's own default, so a default lives in exactly one place (the datacl
 from __future__ import annotations
 
 import dataclasses
+import difflib
 import enum
 import math
 import types
@@ -86,6 +87,44 @@ def coerce(name: str, value: Any, default: Any) -> Any:
             f"parameter {name!r} must be {type(default).__name__} like its default {default!r}, got {value!r}"
         )
     return value
+
+
+BUILT_IN_PARAMETERS = frozenset({"use_sim_time"})
+"""Parameters every rclpy node declares itself."""
+
+
+class NodeParameters:
+    """One node's given parameter values (its file sections, wildcard ones, overrides) and the names
+    it declared, so that a runtime can refuse a misspelt key instead of ignoring it, as rclpy would."""
+
+    def __init__(self, files: dict[str, dict[str, Any]], node_name: str, overrides: dict[str, Any]) -> None:
+        self.values = {**parameters_for(files, node_name), **overrides}
+        self.given = set(files.get(node_name, {})) | set(overrides)
+        self.declared: set[str] = set()
+
+    def declare(self, name: str, default: Any) -> Any:
+        """The value of a declared parameter (given, else the default), in the default's type."""
+        self.declared.add(name)
+        return coerce(name, self.values.get(name, default), default)
+
+
+def undeclared_parameters(nodes: dict[str, NodeParameters], files: dict[str, dict[str, Any]]) -> None:
+    """Refuse parameters that the built graph's nodes never declared: each given to a node by name,
+    and each wildcard (/**) one that no node declared.
+
+    Raises:
+        RuntimeGraphError: naming each unknown parameter, its node and the closest declared name.
+    """
+    problems = []
+    for name, parameters in nodes.items():
+        for key in sorted(parameters.given - parameters.declared - BUILT_IN_PARAMETERS):
+            close = difflib.get_close_matches(key, sorted(parameters.declared), n=1)
+            problems.append(f"node {name!r} has no parameter {key!r}" + (f"; did you mean {close[0]!r}?" if close else ""))
+    declared_anywhere = set().union(BUILT_IN_PARAMETERS, *(p.declared for p in nodes.values()))
+    problems += [f"no node has the parameter {key!r} given to every node (/**)"
+                 for key in sorted(set(files.get("/**", {})) - declared_anywhere)]
+    if problems:
+        raise RuntimeGraphError("unknown parameters: " + "; ".join(problems))
 
 
 @dataclass(frozen=True)

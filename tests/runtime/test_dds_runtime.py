@@ -24,8 +24,8 @@ from cyclonedds.topic import Topic  # noqa: E402
 from cyclonedds.util import duration  # noqa: E402
 
 from localnav_ros.msgs import make, ns_to_stamp, serialize  # noqa: E402
-from localnav_ros.runtime import LATCHED_QOS, Node, QoS  # noqa: E402
-from localnav_ros.runtime.dds_backend import DdsRuntime  # noqa: E402
+from localnav_ros.runtime import LATCHED_QOS, Node, QoS, RuntimeGraphError  # noqa: E402
+from localnav_ros.runtime.dds_backend import DdsRuntime, run_node  # noqa: E402
 from localnav_ros.runtime.dds_wire import dds_topic_name, dds_type_name, participant_config  # noqa: E402
 
 LOOPBACK = participant_config("lo")
@@ -233,3 +233,11 @@ def test_a_raising_callback_is_counted_and_the_node_goes_on(request: pytest.Fixt
     spin_until(runtime, lambda: listener.got)
     figures = listener._backend.callback_figures()
     assert [m.data for m in listener.got] == ["good"] and figures[0].errors == 1
+
+
+def test_a_misspelt_parameter_stops_a_dds_node_naming_the_closest_one(request: pytest.FixtureRequest, tmp_path) -> None:  # noqa: ANN001
+    domain = domain_for(request.node.name)
+    params = tmp_path / "ticker.yaml"
+    params.write_text("ticker:\n  ros__parameters:\n    perod_s: 0.1\n")
+    with pytest.raises(RuntimeGraphError, match="node 'ticker' has no parameter 'perod_s'"):
+        run_node(Ticker, DdsRuntime(domain_id=domain, parameter_files=[params]))
