@@ -121,7 +121,6 @@ class Child:
 
     name: str
     command: list[str]
-    waits_for_ready: bool = False
     process: subprocess.Popen | None = None
     restarts: int = 0
     ready: threading.Event = field(default_factory=threading.Event)
@@ -149,8 +148,8 @@ def graph_children(graph: str, domain_id: int = 0, interface: str = "", extra_co
     files = tuple(str(PROJECT_ROOT / c) for c in (*GRAPHS[graph].config, *extra_config))
     lockstep = player is not None and player.lockstep
     children = [Child(name, _entry("node", NodeSpec(name, domain_id, interface, max_message_size, files,
-                                                    (overrides or {}).get(name, {}), lockstep)),
-                      waits_for_ready=True) for name in chosen]
+                                                    (overrides or {}).get(name, {}), lockstep)))
+                for name in chosen]
     if player is not None:
         children.append(Child(PLAYER, _entry("player", replace(player, lockstep_nodes=chosen if lockstep else ()))))
     return children

@@ -28,7 +28,7 @@ from localnav_ros.runtime import InProcessRuntime
 from localnav_ros.runtime.parameters import load_parameter_file, parameters_for
 from nodes.registry import REPLAY_NODES, build_nodes
 
-__all__ = ["TRACE_NAME", "ReplayPass", "check_expected", "relative_to_root", "replay_build", "replay_pass",
+__all__ = ["TRACE_NAME", "ReplayPass", "check_expected", "parameter_files", "relative_to_root", "replay_build", "replay_pass",
            "replay_setup", "write_teacher_trace"]
 
 logger = logging.getLogger(__name__)
@@ -61,6 +61,11 @@ def relative_to_root(path: Path) -> str:
     return str(resolved.relative_to(PROJECT_ROOT)) if resolved.is_relative_to(PROJECT_ROOT) else str(resolved)
 
 
+def parameter_files(setup: Setup) -> list[Path]:
+    """The parameter files a replay of setup runs with: config/replay.yaml, then the setup's own."""
+    return [CONFIG_DIR / "replay.yaml", *(PROJECT_ROOT / c for c in setup["config"])]
+
+
 def replay_pass(bag: Path, out: Path, setup: Setup, decider: dict[str, Any], rerun_path: Path | None,
                 tail_s: float, rerun_connect: str | None = None) -> ReplayPass:
     """Replay bag through setup's nodes into out/outputs.mcap and out/summary.json (replaced only
@@ -71,7 +76,7 @@ def replay_pass(bag: Path, out: Path, setup: Setup, decider: dict[str, Any], rer
     if compressed and "image_republisher" not in setup["nodes"]:
         logger.warning("the bag's images are compressed (%s) and image_republisher is not among the nodes: "
                        "the nodes that read raw images receive none", ", ".join(compressed))
-    runtime = InProcessRuntime(parameter_files=[CONFIG_DIR / "replay.yaml", *(PROJECT_ROOT / c for c in setup["config"])])
+    runtime = InProcessRuntime(parameter_files=parameter_files(setup))
     rerun = None
     with staged(out / "summary.json") as summary_path, staged(out / "outputs.mcap") as bag_out:
         with BagWriter(bag_out) as writer:
@@ -128,7 +133,7 @@ def replay_build(setup: Setup) -> dict[str, Any]:
     if setup["decider"] != "llama_cpp":
         return {}
     values: dict[str, Any] = {}
-    for path in [CONFIG_DIR / "replay.yaml", *(PROJECT_ROOT / c for c in setup["config"])]:
+    for path in parameter_files(setup):
         values.update(parameters_for(load_parameter_file(path), "vlm_decider"))
     defaults = LlamaCppConfig()
     pinned = ("n_threads", "n_batch", "n_gpu_layers", "flash_attn")
