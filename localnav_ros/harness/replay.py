@@ -28,8 +28,8 @@ from localnav_ros.runtime import InProcessRuntime
 from localnav_ros.runtime.parameters import load_parameter_file, parameters_for
 from nodes.registry import REPLAY_NODES, build_nodes
 
-__all__ = ["TRACE_NAME", "ReplayPass", "check_expected", "parameter_files", "relative_to_root", "replay_build", "replay_pass",
-           "replay_setup", "write_teacher_trace"]
+__all__ = ["TRACE_NAME", "ReplayPass", "check_expected", "parameter_files", "relative_to_root", "replay_build",
+           "replay_pass", "replay_setup", "write_teacher_trace"]
 
 logger = logging.getLogger(__name__)
 
@@ -137,7 +137,8 @@ def replay_build(setup: Setup) -> dict[str, Any]:
         values.update(parameters_for(load_parameter_file(path), "vlm_decider"))
     defaults = LlamaCppConfig()
     pinned = ("n_threads", "n_batch", "n_gpu_layers", "flash_attn")
-    return {**build_fingerprint(), **{name: values.get(f"llama_cpp.{name}", getattr(defaults, name)) for name in pinned}}
+    settings = {name: values.get(f"llama_cpp.{name}", getattr(defaults, name)) for name in pinned}
+    return {**build_fingerprint(), **settings}
 
 
 def check_expected(target: Path, stored: ExpectedFile | None, setup: Setup, actual: Outputs, update: bool,
