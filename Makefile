@@ -27,7 +27,7 @@ $(STAMP): pyproject.toml
 	$(PY) -m pip install -q --upgrade pip wheel setuptools
 	# torch first, pinned, so pip takes the CPU build instead of a multi-GB CUDA one.
 	$(PY) -m pip install -q "torch==2.13.0"
-	# llama-cpp-python builds llama.cpp from source here (5 to 13 minutes on 2 cores). No wheel
+	# llama-cpp-python builds llama.cpp from source here (setup took 5 to 8 minutes on 2 cores). No wheel
 	# cache: pip keys it by version, not by the build flags above.
 	$(PY) -m pip show llama-cpp-python 2>/dev/null | grep -qx "Version: $(LLAMA_CPP_VERSION)" || \
 	  CMAKE_ARGS="$(LLAMA_CMAKE_ARGS)" FORCE_CMAKE=1 $(PY) -m pip install -q --no-cache-dir \
