@@ -32,7 +32,7 @@ $(STAMP): pyproject.toml
 	$(PY) -m pip show llama-cpp-python 2>/dev/null | grep -qx "Version: $(LLAMA_CPP_VERSION)" || \
 	  CMAKE_ARGS="$(LLAMA_CMAKE_ARGS)" FORCE_CMAKE=1 $(PY) -m pip install -q --no-cache-dir \
 	    "llama-cpp-python[server]==$(LLAMA_CPP_VERSION)"
-	$(PY) -m pip install -q -e ".[training,segmentation,test,dds]"
+	$(PY) -m pip install -q -e ".[training,segmentation,test,dds,cluster]"
 	touch $(STAMP)
 
 # The main job: the paper's four-target handheld run in the simulator, on the embedded model.

@@ -1,8 +1,10 @@
 """`localnav eval objectnav|ablation|decisions`: held-out evaluation.
 
 ObjectNav runs the whole graph on the test split (homes never used for training) and writes the
-same summary.json and outputs.mcap as `localnav run`. Ablation evaluates every configuration of
-an ablation file (config/training/ablation.yaml) on the same episodes and prints the paper's
+same summary.json as `localnav run`, plus episodes.jsonl, one line per episode as it finishes,
+which `--resume` goes on from (localnav_ros/harness/evaluation.py); episodes run in --workers
+processes or on a Ray cluster (--ray). Ablation evaluates every configuration of an ablation
+file (config/training/ablation.yaml) on the same episodes the same way and prints the paper's
 ablation and profile tables (localnav_ros/training/ablation.py). Decisions answers held-out trace
 records offline and scores the actions against the teacher's (localnav_ros/training/agreement.py):
 seconds a decision instead of minutes an episode. The PointGoal evaluation of the SRU planner is
@@ -17,9 +19,18 @@ import json
 import sys
 from pathlib import Path
 
-from localnav_ros.commands.options import LORA_HELP, add_run_arguments, parse_decider_params, positive_int, run_config
+from localnav_ros.commands.options import (
+    LORA_HELP,
+    add_executor_arguments,
+    add_run_arguments,
+    executor,
+    parse_decider_params,
+    positive_int,
+    run_config,
+)
 from localnav_ros.decider.config import EMBEDDED_ADAPTER
-from localnav_ros.harness.runner import decider_overrides, run_tasks, summary_table
+from localnav_ros.harness.evaluation import EPISODES_FILE, episode_jobs, evaluate
+from localnav_ros.harness.runner import decider_overrides, summary_table
 from localnav_ros.harness.scenarios import episode_tasks
 from localnav_ros.paths import CONFIG_DIR
 
@@ -31,8 +42,13 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
     tasks = parser.add_subparsers(dest="task", required=True)
     objectnav = tasks.add_parser("objectnav", help="ObjectNav episodes of the test split through the whole graph")
     add_run_arguments(objectnav)
+    add_executor_arguments(objectnav)
     objectnav.add_argument("--episodes", type=positive_int, default=100)
     objectnav.add_argument("--split", choices=("train", "val", "test"), default="test")
+    objectnav.add_argument("--resume", action="store_true",
+                           help="go on with the episodes.jsonl in --out: run only the episodes not in it yet")
+    objectnav.add_argument("--record", action="store_true",
+                           help="also record each episode's graph outputs into --out/outputs/<episode>.mcap")
     objectnav.set_defaults(run=run_objectnav)
     ablation = tasks.add_parser("ablation", help="the paper's ablation and profile tables over configurations")
     ablation.add_argument("config", type=Path, nargs="?", default=ABLATION_FILE, help="ablation YAML (rows)")
@@ -42,6 +58,7 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
     ablation.add_argument("--episodes", type=positive_int, help="override the file's episode count")
     ablation.add_argument("--table-only", action="store_true", help="evaluate nothing; render what is on disk")
     ablation.add_argument("--format", choices=("markdown", "tsv"), default="markdown")
+    add_executor_arguments(ablation)
     ablation.set_defaults(run=run_ablation)
     decisions = tasks.add_parser("decisions", help="a decider's actions against the teacher's on held-out trace records")
     decisions.add_argument("--traces", type=Path, required=True, help="a trace folder of held-out homes (train traces --split val)")
@@ -58,9 +75,16 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
 
 
 def run_objectnav(args: argparse.Namespace) -> int:
+    from localnav_ros.sim.errors import SimError
+
     tasks = episode_tasks(args.split, args.episodes, args.seed)
-    content = run_tasks(tasks, run_config(args, args.platform or "handheld"), args.out, args.rerun)
-    print(summary_table(content, args.out))
+    jobs = episode_jobs(tasks, run_config(args, args.platform or "handheld"), args.out / "outputs" if args.record else None)
+    try:
+        content = evaluate(jobs, args.out, executor(args), resume=args.resume)
+    except SimError as exc:
+        print(f"localnav eval objectnav: {exc}", file=sys.stderr)
+        return 1
+    print(summary_table(content, [args.out / "summary.json", args.out / EPISODES_FILE]))
     return 0
 
 
@@ -80,7 +104,7 @@ def run_ablation(args: argparse.Namespace) -> int:
         print(f"localnav eval ablation: {exc}", file=sys.stderr)
         return 2
     if not args.table_only:
-        for line in evaluate_rows(config, args.out, tuple(args.rows or ()), shard):
+        for line in evaluate_rows(config, args.out, tuple(args.rows or ()), shard, executor(args)):
             print(line)
     try:
         tables, left_out = ablation_tables(config, args.out, args.format)

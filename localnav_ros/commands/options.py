@@ -12,6 +12,7 @@ from typing import Any
 import yaml
 
 from localnav_ros.decider.config import EMBEDDED_ADAPTER
+from localnav_ros.harness.executors import Executor, cores, make_executor
 from localnav_ros.harness.runner import RunConfig, decider_overrides
 from localnav_ros.training.errors import TrainingError
 
@@ -46,7 +47,21 @@ def add_run_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--max-leg-s", type=positive_float, default=400.0, help="sim seconds one goal may take")
     parser.add_argument("--max-queries", type=positive_int, default=25, help="VLM queries one goal may take (navigator)")
     parser.add_argument("--out", type=Path, default=Path("out/run"), help="folder for summary.json and outputs.mcap")
-    parser.add_argument("--rerun", type=Path, help="also write a rerun recording (.rrd) of the run")
+
+
+def add_executor_arguments(parser: argparse.ArgumentParser) -> None:
+    """Where an evaluation's episodes run: --workers N processes here, or --ray on a cluster."""
+    parser.add_argument("--workers", type=positive_int, default=cores(),
+                        help=f"episodes run in this many processes (default: this machine's {cores()} cores); "
+                             "the results are those of --workers 1, episode by episode")
+    parser.add_argument("--ray", metavar="ADDRESS",
+                        help="send the episodes to the Ray cluster at ADDRESS (HOST:PORT), or 'local' for a Ray "
+                             "instance on this machine (needs the [cluster] extra; --workers is then ignored)")
+
+
+def executor(args: argparse.Namespace) -> Executor:
+    """The executor that --workers and --ray describe."""
+    return make_executor(args.workers, args.ray)
 
 
 def viewer_address(text: str) -> str:

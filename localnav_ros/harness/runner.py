@@ -12,7 +12,7 @@ from __future__ import annotations
 import json
 import logging
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -193,6 +193,8 @@ class TaskRun:
                 on_progress(len(self.results) - done)
                 done = len(self.results)
         self.finish_open_legs()
+        if on_progress is not None and len(self.results) > done:
+            on_progress(len(self.results) - done)
         return sorted(self.results, key=lambda r: list(self._episodes).index(r.episode_id))
 
 
@@ -249,8 +251,9 @@ def run_tasks(tasks: list, config: RunConfig, out: Path, rerun_path: Path | None
     return content
 
 
-def summary_table(content: dict, out: Path) -> str:
-    """summary.json content as the per-goal table and the means line that `localnav run` prints."""
+def summary_table(content: dict, written: Sequence[Path]) -> str:
+    """summary.json content as the per-goal table and the means line that `localnav run` prints,
+    naming the files the run wrote."""
     lines = [f"{'episode':<34} {'goal':<34} {'ok':>3} {'spl':>5} {'queries':>7} {'repeats':>7} {'tokens':>7} {'decide_s':>8}"]
     for entry in content["episodes"]:
         lines.append(f"{entry['episode_id']:<34} {entry['goal'][:34]:<34} {'yes' if entry['success'] else 'no':>3} "
@@ -260,5 +263,5 @@ def summary_table(content: dict, out: Path) -> str:
     lines.append(f"SR {agg['success']:.2f}  SPL {agg['spl']:.2f}  queries {agg['queries']:.1f}  repeats {agg['repeats']:.2f}  "
                  f"tokens/query {agg['tokens_per_query']:.1f} ({agg['generated_tokens_per_query']:.1f} generated)  "
                  f"decision {agg['decision_seconds']:.2f} s  "
-                 f"over {int(agg['episodes'])} goals; wrote {out / 'summary.json'} and {out / 'outputs.mcap'}")
+                 f"over {int(agg['episodes'])} goals; wrote {' and '.join(str(p) for p in written)}")
     return "\n".join(lines)

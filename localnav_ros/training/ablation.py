@@ -2,10 +2,11 @@
 
 `localnav eval ablation config/training/ablation.yaml --out DIR` evaluates every row of the file on
 the same ObjectNav episodes (the file's split, count and seed) into
-DIR/<row>/shard-K-of-N/summary.json, then renders the paper's ablation and profile tables from
-the rows whose episodes are all there. A shard (`--shard K/N`: episodes K, K+N, ...) lets several
-processes or machines share a row, and a finished shard is never run again, so an interrupted
-evaluation resumes where it stopped.
+DIR/<row>/shard-K-of-N/ (episodes.jsonl as each episode ends, summary.json when the shard is
+complete), then renders the paper's ablation and profile tables from the rows whose episodes are
+all there. Episodes run on the executor given (--workers processes, or --ray). A shard (`--shard
+K/N`: episodes K, K+N, ...) lets machines without a Ray cluster share a row; a finished shard is
+never run again and an interrupted one resumes from its episodes.jsonl.
 """
 
 from __future__ import annotations
@@ -17,6 +18,7 @@ from pathlib import Path
 
 import yaml
 
+from localnav_ros.harness.executors import Executor, SerialExecutor
 from localnav_ros.training.config import config_from_dict
 from localnav_ros.training.errors import TrainingError
 from localnav_ros.training.eval import EvalConfig, ablation_table, profile_table
@@ -152,10 +154,13 @@ def ablation_tables(config: AblationConfig, out: Path, fmt: str = "markdown") ->
     return tables, left_out
 
 
-def evaluate_rows(config: AblationConfig, out: Path, only: tuple[str, ...] = (), shard: tuple[int, int] = (0, 1)) -> Iterator[str]:
-    """Evaluate every row (or those named in only) on this shard's episodes into out, yielding one
-    line per row saying what happened; a row whose shard is on disk already is not run again."""
-    from localnav_ros.harness.runner import RunConfig, decider_overrides, run_tasks
+def evaluate_rows(config: AblationConfig, out: Path, only: tuple[str, ...] = (), shard: tuple[int, int] = (0, 1),
+                  executor: Executor | None = None) -> Iterator[str]:
+    """Evaluate every row (or those named in only) on this shard's episodes into out, on executor
+    (default: this process), yielding one line per row saying what happened; a row whose shard is
+    on disk already is not run again, one begun goes on from its episodes.jsonl."""
+    from localnav_ros.harness.evaluation import episode_jobs, evaluate
+    from localnav_ros.harness.runner import RunConfig, decider_overrides
     from localnav_ros.harness.scenarios import episode_tasks
 
     tasks = episode_tasks(config.split, config.episodes, config.seed, config.episodes_per_home)[shard[0]::shard[1]]
@@ -172,4 +177,4 @@ def evaluate_rows(config: AblationConfig, out: Path, only: tuple[str, ...] = (),
             mode=config.mode, decider=decider_overrides(row.backend, row.model_path, row.lora_path),
             navigator={"max_queries": config.max_queries}, max_leg_s=config.max_leg_s, seed=config.seed,
         )
-        run_tasks(tasks, row_config, row_out)
+        evaluate(episode_jobs(tasks, row_config), row_out, executor or SerialExecutor(), resume=True)

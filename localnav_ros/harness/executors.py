@@ -1,0 +1,101 @@
+"""Where independent pieces of work run: this process, N worker processes, or a Ray cluster.
+
+One interface, `map_unordered(fn, items)`, yields (position, result) pairs as the pieces
+finish, so a caller writes each result down the moment it exists. `fn` must be a module-level
+function and items picklable (they travel to other processes). Worker processes are spawned,
+not forked: a forked copy of a process whose OpenMP or llama.cpp thread pools have run can hang.
+Each worker process imports the simulator and the models' libraries once and keeps them for
+every piece it runs.
+
+Ray (the optional `[cluster]` extra) runs one task per piece on any number of machines. Every
+machine needs this package installed at the same revision, as the driver's; `ray start --head`
+on one and `ray start --address HEAD:6379` on the others make the cluster, and `--ray HEAD:6379`
+sends the work there; `--ray local` starts a Ray instance on this machine for the run.
+"""
+
+from __future__ import annotations
+
+import concurrent.futures
+import multiprocessing
+import os
+from collections.abc import Callable, Iterator, Sequence
+from typing import Any, Protocol
+
+from localnav_ros.sim.errors import SimError
+
+
+class Executor(Protocol):
+    """Runs fn on each item somewhere, yielding (position in items, result) as each finishes."""
+
+    def map_unordered(self, fn: Callable[[Any], Any], items: Sequence[Any]) -> Iterator[tuple[int, Any]]: ...
+
+
+def cores() -> int:
+    """The cores this process may run on (its CPU affinity, which containers and taskset narrow)."""
+    return len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else (os.cpu_count() or 1)
+
+
+class SerialExecutor:
+    """Everything in this process, in order."""
+
+    def map_unordered(self, fn: Callable[[Any], Any], items: Sequence[Any]) -> Iterator[tuple[int, Any]]:
+        for index, item in enumerate(items):
+            yield index, fn(item)
+
+
+class ProcessExecutor:
+    """N spawned worker processes on this machine; an exception in fn is raised here."""
+
+    def __init__(self, workers: int) -> None:
+        if workers < 1:
+            raise SimError(f"workers must be at least 1, got {workers}")
+        self.workers = workers
+
+    def map_unordered(self, fn: Callable[[Any], Any], items: Sequence[Any]) -> Iterator[tuple[int, Any]]:
+        if not items:
+            return
+        context = multiprocessing.get_context("spawn")
+        with concurrent.futures.ProcessPoolExecutor(min(self.workers, len(items)), mp_context=context) as pool:
+            futures = {pool.submit(fn, item): index for index, item in enumerate(items)}
+            try:
+                for future in concurrent.futures.as_completed(futures):
+                    yield futures[future], future.result()
+            finally:  # an error or a stopped caller: what has not started does not start
+                for future in futures:
+                    future.cancel()
+
+
+class RayExecutor:
+    """One Ray task per item (1 CPU each) on the cluster at address, or on a local instance ("local")."""
+
+    def __init__(self, address: str) -> None:
+        try:
+            import ray
+        except ImportError as error:
+            raise SimError("--ray needs Ray: pip install -e '.[cluster]'") from error
+        self._ray = ray
+        if not ray.is_initialized():
+            if address == "local":
+                ray.init(num_cpus=cores(), include_dashboard=False, log_to_driver=False)
+            else:
+                ray.init(address=address, log_to_driver=False)
+
+    def map_unordered(self, fn: Callable[[Any], Any], items: Sequence[Any]) -> Iterator[tuple[int, Any]]:
+        ray = self._ray
+        remote = ray.remote(num_cpus=1, max_retries=0)(fn)
+        pending = {remote.remote(item): index for index, item in enumerate(items)}
+        try:
+            while pending:
+                ready, _ = ray.wait(list(pending), num_returns=1)
+                for ref in ready:
+                    yield pending.pop(ref), ray.get(ref)
+        finally:
+            for ref in pending:
+                ray.cancel(ref)
+
+
+def make_executor(workers: int, ray_address: str | None = None) -> Executor:
+    """Ray when an address is given, else 1 worker in this process or N spawned processes."""
+    if ray_address:
+        return RayExecutor(ray_address)
+    return SerialExecutor() if workers == 1 else ProcessExecutor(workers)
