@@ -54,14 +54,14 @@ def make(typename: str, *, store: Typestore | None = None, **fields: Any) -> Any
         _, fielddefs = store.fielddefs[typename]
     except KeyError:
         raise MsgError(f"unknown message type {typename!r}") from None
-    names = {name for name, _ in fielddefs}
-    unknown = set(fields) - names
-    if unknown:
-        raise MsgError(f"{typename} has no field(s) {sorted(unknown)}; its fields are {sorted(names)}")
     values = {
         name: fields[name] if name in fields else _default(nodetype, detail, store)
         for name, (nodetype, detail) in fielddefs
     }
+    # A key-view comparison rather than building sets: make runs for every message and sub-message.
+    if not fields.keys() <= values.keys():
+        unknown = sorted(set(fields) - set(values))
+        raise MsgError(f"{typename} has no field(s) {unknown}; its fields are {sorted(values)}")
     return store.types[typename](**values)
 
 

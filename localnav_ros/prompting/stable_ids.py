@@ -15,12 +15,15 @@ from __future__ import annotations
 import logging
 import math
 from dataclasses import dataclass, replace
+from typing import TypeVar
 
 import numpy as np
 
-from localnav_ros.scene_graph.types import ObjectNode, RoomNode, SceneGraph
+from localnav_ros.scene_graph.types import Frontier, ObjectNode, PlaceNode, RoomNode, SceneGraph
 
 logger = logging.getLogger(__name__)
+
+_Node = TypeVar("_Node", ObjectNode, RoomNode, PlaceNode, Frontier)
 
 
 @dataclass(frozen=True)
@@ -90,6 +93,19 @@ def _greedy(candidates: list[tuple[tuple[float, ...], int, int]]) -> dict[int, i
     return assigned
 
 
+def _with(node: _Node, **changes: int | None) -> _Node:
+    """node with changes, or node itself where they change nothing.
+
+    The nodes are frozen, so sharing one between graphs is safe; and a graph whose ids are
+    already stable (our builder's) would otherwise pay one dataclasses.replace per place.
+    """
+    for name, value in changes.items():
+        old = getattr(node, name)
+        if old != value or type(old) is not type(value):
+            return replace(node, **changes)
+    return node
+
+
 class StableIds:
     """Keeps room and object ids stable across updates; feed it every graph in order.
 
@@ -122,16 +138,16 @@ class StableIds:
         def room_of(source: int | None) -> int | None:
             return None if source is None else rooms.get(source)
 
-        stable_rooms = {rooms[r.id]: replace(r, id=rooms[r.id]) for r in graph.rooms.values()}
+        stable_rooms = {rooms[r.id]: _with(r, id=rooms[r.id]) for r in graph.rooms.values()}
         stable_objects = {
-            objects[o.id]: replace(o, id=objects[o.id], room_id=room_of(o.room_id)) for o in graph.objects.values()
+            objects[o.id]: _with(o, id=objects[o.id], room_id=room_of(o.room_id)) for o in graph.objects.values()
         }
         out = replace(
             graph,
             objects=dict(sorted(stable_objects.items())),
             rooms=dict(sorted(stable_rooms.items())),
-            places={k: replace(p, room_id=room_of(p.room_id)) for k, p in graph.places.items()},
-            frontiers={k: replace(f, room_id=room_of(f.room_id)) for k, f in graph.frontiers.items()},
+            places={k: _with(p, room_id=room_of(p.room_id)) for k, p in graph.places.items()},
+            frontiers={k: _with(f, room_id=room_of(f.room_id)) for k, f in graph.frontiers.items()},
             room_edges=[(rooms[a], rooms[b]) for a, b in graph.room_edges if a in rooms and b in rooms],
             current_room_id=room_of(graph.current_room_id),
         )

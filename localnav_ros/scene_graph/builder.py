@@ -172,19 +172,20 @@ class SceneGraphBuilder:
         floor_z: float,
     ) -> None:
         """Turn the extracted pieces into the plain dataclasses, objects and frontiers assigned to rooms."""
-        ids = places.ids.tolist()
-        for index, place_id in enumerate(ids):
-            room = int(room_of_place[index])
+        # Whole arrays to Python lists at once: tolist() converts exactly as float() and int() per
+        # element would, without a numpy scalar per value (hundreds of places per update).
+        ids, rooms = places.ids.tolist(), room_of_place.tolist()
+        for place_id, position, room, clearance in zip(
+            ids, places.positions_m.tolist(), rooms, places.clearance_m.tolist()
+        ):
             graph.places[place_id] = PlaceNode(
-                id=place_id,
-                position_m=tuple(float(v) for v in places.positions_m[index]),
-                room_id=room if room >= 0 else None,
-                distance_m=float(places.clearance_m[index]),
+                id=place_id, position_m=tuple(position), room_id=room if room >= 0 else None, distance_m=clearance
             )
-        graph.place_edges = [(ids[a], ids[b]) for a, b in places.edges.tolist()]
+        edges = places.edges.tolist()
+        graph.place_edges = [(ids[a], ids[b]) for a, b in edges]
         room_edges = set()
-        for a, b in places.edges.tolist():
-            ra, rb = int(room_of_place[a]), int(room_of_place[b])
+        for a, b in edges:
+            ra, rb = rooms[a], rooms[b]
             if ra >= 0 and rb >= 0 and ra != rb:
                 room_edges.add((min(ra, rb), max(ra, rb)))
         graph.room_edges = sorted(room_edges)

@@ -61,31 +61,33 @@ def extract_objects(
     if len(flat) == 0:
         return []
     ijk = np.stack(np.unravel_index(flat, vmap.shape), axis=1) + vmap.origin
-    component = _components(flat, labels, vmap.shape)
+    component = _components(ijk, labels)
     component = _merge_close(component, labels, ijk, config)
     return _clusters(component, labels, ijk, vmap.votes.reshape(-1)[flat], config)
 
 
-def _components(flat: np.ndarray, labels: np.ndarray, shape: tuple[int, int, int]) -> np.ndarray:
-    """Component of each object voxel (flat indices into the map) among same-label 26-neighbours.
+def _components(ijk: np.ndarray, labels: np.ndarray) -> np.ndarray:
+    """Component of each object voxel (integer coordinates (N, 3)) among same-label 26-neighbours.
 
-    Neighbours are looked up in a dense index volume (one int32 per map voxel, for this call only):
-    a gather per offset instead of a binary search, which is what keeps 5 cm objects fast.
+    Neighbours are looked up in a dense index volume (one int32 per voxel, for this call only):
+    a gather per offset instead of a binary search, which is what keeps 5 cm objects fast. The
+    volume spans the object voxels' bounding box plus one voxel on each side, not the whole map:
+    an offset then neither leaves the array nor wraps onto a voxel of another row, and filling it
+    costs a fraction of the map's size.
     """
-    _, ny, nz = shape
-    index = np.full(int(np.prod(shape)), -1, dtype=np.int32)
-    flat32 = flat.astype(np.int32)
-    index[flat32] = np.arange(len(flat), dtype=np.int32)
+    local = ijk - (ijk.min(axis=0) - 1)
+    nx, ny, nz = (int(v) for v in local.max(axis=0) + 2)
+    flat32 = ((local[:, 0] * ny + local[:, 1]) * nz + local[:, 2]).astype(np.int32)
+    index = np.full(nx * ny * nz, -1, dtype=np.int32)
+    index[flat32] = np.arange(len(flat32), dtype=np.int32)
     rows, cols = [], []
     for dx, dy, dz in _NEIGHBOURS:
-        # The map keeps every voxel it writes one voxel off the box's faces (VoxelMap._ensure_contains),
-        # so a neighbour offset neither leaves the array nor wraps onto a voxel of another row.
         other = index[flat32 + np.int32(dx * ny * nz + dy * nz + dz)]
         same = np.flatnonzero(other >= 0)
         same = same[labels[other[same]] == labels[same]]
         rows.append(same)
         cols.append(other[same])
-    return connected_components(len(flat), np.concatenate(rows), np.concatenate(cols))
+    return connected_components(len(flat32), np.concatenate(rows), np.concatenate(cols))
 
 
 def _merge_close(component: np.ndarray, labels: np.ndarray, ijk: np.ndarray, config: SceneGraphConfig) -> np.ndarray:

@@ -46,17 +46,23 @@ def to_spark_dsg(graph: SceneGraph) -> Any:
         attrs.name = room.label or f"R({room.id})"
         attrs.last_update_time_ns = graph.stamp_ns
         out.add_node(ROOMS_LAYER, sym("R", room.id), attrs)
+    # Places and their edges are most of the graph: each place's symbol is made once (a
+    # NodeSymbol is always true, so `or` only builds one for an edge to a place not in the graph),
+    # and positions go to pybind11 as tuples, which it converts to float64 as np.asarray would.
+    place_symbols = {place.id: sym("p", place.id) for place in graph.places.values()}
+    room_symbols = {room_id: sym("R", room_id) for room_id in graph.rooms}
     for place in graph.places.values():
         attrs = dsg.PlaceNodeAttributes()
-        attrs.position = np.asarray(place.position_m, dtype=float)
+        attrs.position = place.position_m
         attrs.distance = place.distance_m
         attrs.real_place = True
         attrs.last_update_time_ns = graph.stamp_ns
-        out.add_node(PLACES_LAYER, sym("p", place.id), attrs)
+        place_symbol = place_symbols[place.id]
+        out.add_node(PLACES_LAYER, place_symbol, attrs)
         if place.room_id is not None:
-            out.insert_edge(sym("R", place.room_id), sym("p", place.id))
+            out.insert_edge(room_symbols.get(place.room_id) or sym("R", place.room_id), place_symbol)
     for a, b in graph.place_edges:
-        out.insert_edge(sym("p", a), sym("p", b))
+        out.insert_edge(place_symbols.get(a) or sym("p", a), place_symbols.get(b) or sym("p", b))
     for a, b in graph.room_edges:
         out.insert_edge(sym("R", a), sym("R", b))
     places = sorted(graph.places.values(), key=lambda p: p.id)
@@ -119,31 +125,50 @@ def to_dsg_bytes(graph: SceneGraph) -> bytes:
 
 
 def from_spark_dsg(dsg_graph: Any, labelspace: LabelSpace | None = None) -> SceneGraph:
-    """Our SceneGraph from a DynamicSceneGraph (ours or Hydra's); labelspace names the objects."""
+    """Our SceneGraph from a DynamicSceneGraph (ours or Hydra's); labelspace names the objects.
+
+    Every consumer reads every update this way, so it makes few pybind11 calls, which dominate its
+    cost: a node symbol is decoded once per call (edges and children repeat them), and a place's
+    parent is looked up among the rooms already read before the graph is asked for it.
+    """
     dsg = _spark()
     meta = dsg_graph.metadata.get() or {}
     graph = SceneGraph(stamp_ns=int(meta.get("stamp_ns") or 0))
     if meta.get("agent_position_m") is not None:
         graph.agent_position_m = tuple(float(v) for v in meta["agent_position_m"])
     graph.current_room_id = meta.get("current_room_id")
+    symbols: dict[int, tuple[str, int]] = {}
+    room_of_node: dict[int, int] = {}  # NodeId value -> room id, for the rooms layer's nodes
+
+    def symbol(value: int) -> tuple[str, int]:
+        """(category, index) of a NodeId value."""
+        known = symbols.get(value)
+        if known is None:
+            decoded = dsg.NodeSymbol(value)
+            known = symbols[value] = (decoded.category, int(decoded.category_id))
+        return known
 
     def parent_of(node: Any, layer: int) -> int | None:
         if not node.has_parent():
             return None
-        parent = dsg_graph.get_node(node.get_parent())
+        parent_id = node.get_parent()
+        if layer == ROOMS_LAYER and parent_id in room_of_node:
+            return room_of_node[parent_id]
+        parent = dsg_graph.get_node(parent_id)
         return int(parent.id.category_id) if parent.layer == layer else None
 
     if dsg_graph.has_layer(ROOMS_LAYER):
         for node in dsg_graph.get_layer(ROOMS_LAYER).nodes:
-            children = [dsg.NodeSymbol(c) for c in node.children()]
-            place_ids = tuple(sorted(int(c.category_id) for c in children if c.category == "p"))
-            name = node.attributes.name
-            label = "" if name == str(node.id) else name
-            graph.rooms[int(node.id.category_id)] = RoomNode(
-                id=int(node.id.category_id), position_m=_xyz(node.attributes.position), label=label, place_ids=place_ids
-            )
+            node_symbol = node.id
+            room_id = int(node_symbol.category_id)
+            room_of_node[node_symbol.value] = room_id
+            place_ids = tuple(sorted(index for category, index in map(symbol, node.children()) if category == "p"))
+            attrs = node.attributes
+            name = attrs.name
+            label = "" if name == str(node_symbol) else name
+            graph.rooms[room_id] = RoomNode(id=room_id, position_m=_xyz(attrs.position), label=label, place_ids=place_ids)
         for edge in dsg_graph.get_layer(ROOMS_LAYER).edges:
-            graph.room_edges.append(tuple(sorted((dsg.NodeSymbol(edge.source).category_id, dsg.NodeSymbol(edge.target).category_id))))
+            graph.room_edges.append(tuple(sorted((symbol(edge.source)[1], symbol(edge.target)[1]))))
     if dsg_graph.has_layer(PLACES_LAYER):
         layer = dsg_graph.get_layer(PLACES_LAYER)
         for node in layer.nodes:
@@ -155,16 +180,16 @@ def from_spark_dsg(dsg_graph: Any, labelspace: LabelSpace | None = None) -> Scen
                 )
             elif getattr(attrs, "active_frontier", False):
                 info = attrs.metadata.get() or {}
-                room = info.get("room_id", parent_of(node, ROOMS_LAYER))
+                room = info["room_id"] if "room_id" in info else parent_of(node, ROOMS_LAYER)
                 graph.frontiers[node_id] = Frontier(
                     id=node_id, position_m=_xyz(attrs.position), size_voxels=int(attrs.num_frontier_voxels),
                     near_door=bool(info.get("near_door", False)), near_stairs=bool(info.get("near_stairs", False)),
                     room_id=room,
                 )
         for edge in layer.edges:
-            a, b = dsg.NodeSymbol(edge.source), dsg.NodeSymbol(edge.target)
-            if int(a.category_id) in graph.places and int(b.category_id) in graph.places and a.category == b.category == "p":
-                graph.place_edges.append((int(a.category_id), int(b.category_id)))
+            (category_a, a), (category_b, b) = symbol(edge.source), symbol(edge.target)
+            if a in graph.places and b in graph.places and category_a == category_b == "p":
+                graph.place_edges.append((a, b))
     if dsg_graph.has_layer(OBJECTS_LAYER):
         for node in dsg_graph.get_layer(OBJECTS_LAYER).nodes:
             graph.objects[int(node.id.category_id)] = _object(node, dsg_graph, graph, labelspace)
@@ -203,7 +228,8 @@ def _object(node: Any, dsg_graph: Any, graph: SceneGraph, labelspace: LabelSpace
 
 
 def _xyz(values: Any) -> tuple[float, float, float]:
-    x, y, z = (float(v) for v in np.asarray(values).reshape(3))
+    """Three Python floats; tolist() converts exactly as float() per element would, in one call."""
+    x, y, z = np.asarray(values, dtype=float).reshape(3).tolist()
     return (x, y, z)
 
 

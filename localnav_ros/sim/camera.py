@@ -102,9 +102,10 @@ class ZedDepthModel:
         cols = np.arange(shape[1], dtype=np.float32) / cell
         r0, c0 = rows.astype(int), cols.astype(int)
         fr, fc = (rows - r0)[:, None], (cols - c0)[None, :]
-        top = coarse[r0][:, c0] * (1 - fc) + coarse[r0][:, c0 + 1] * fc
-        bottom = coarse[r0 + 1][:, c0] * (1 - fc) + coarse[r0 + 1][:, c0 + 1] * fc
-        smooth = top * (1 - fr) + bottom * fr
+        # Blend along columns on the coarse rows first, then pick rows: the same float32 operations
+        # per pixel as blending after picking, on a coarse-height array instead of two full ones.
+        across = coarse[:, c0] * (1 - fc) + coarse[:, c0 + 1] * fc
+        smooth = across[r0] * (1 - fr) + across[r0 + 1] * fr
         # Bilinear blending shrinks the variance; rescale to unit standard deviation per pixel.
         weight = np.sqrt(((1 - fr) ** 2 + fr**2) * ((1 - fc) ** 2 + fc**2))
         return (smooth / weight).astype(np.float32)

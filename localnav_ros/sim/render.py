@@ -27,7 +27,8 @@ _STRUCTURE_RGB = {1: (205, 195, 175), 2: (140, 105, 75), 17: (240, 240, 235), 16
 class RenderedFrame:
     """One rendered view. rgb (H, W, 3) uint8; depth_m (H, W) float32 clean z-depth, inf on a miss;
     instance (H, W) uint16 SimObject.id (0 = structure or nothing); category (H, W) uint16
-    label-space index (0 = void where nothing is hit)."""
+    label-space index (0 = void where nothing is hit). The arrays are read-only: Renderer hands
+    the same frame out again for an unchanged pose."""
 
     rgb: np.ndarray
     depth_m: np.ndarray
@@ -91,6 +92,7 @@ class LineOfSight:
         import open3d as o3d
 
         self._o3d = o3d
+        self._home = home
         self._scene = _raycasting_scene(home)
         self._instance = np.append(home.triangle_instance, 0).astype(np.int64)
         self._miss = len(home.triangles)
@@ -98,6 +100,13 @@ class LineOfSight:
     def __deepcopy__(self, memo: dict) -> LineOfSight:
         """Itself: it is read-only once built (and open3d's scene cannot be copied), so forks share it."""
         return self
+
+    def __getstate__(self) -> dict:
+        """Pickled as its home: open3d's scene does not pickle and is rebuilt where it is loaded."""
+        return {"home": self._home}
+
+    def __setstate__(self, state: dict) -> None:
+        self.__init__(state["home"])
 
     def first_instance(self, origins_m: np.ndarray, targets_m: np.ndarray) -> np.ndarray:
         """Instance id (0 = structure or nothing) first hit on each segment origin -> target (N,),
@@ -137,6 +146,10 @@ class Renderer:
     face's plane, and only the remaining pixels (edges between faces) get rays of their own. Only
     features thinner than s pixels that fall between grid rays can be lost; subsample=1 casts
     every pixel.
+
+    The home is static, so a view depends on the camera pose alone: render() returns its previous
+    frame (read-only arrays) when the pose equals the previous one exactly, as it does for a
+    carrier standing still. Forks share the renderer (__deepcopy__), which keeps this correct.
     """
 
     def __init__(self, home: Home, intrinsics: CameraIntrinsics, *, subsample: int = 2, n_threads: int = 0) -> None:
@@ -145,6 +158,7 @@ class Renderer:
         if subsample < 1:
             raise SimError(f"subsample={subsample} must be >= 1 (1 casts a ray per pixel)")
         self._o3d = o3d
+        self._home = home
         self.intrinsics = intrinsics
         self._n_threads = n_threads
         self._s = int(subsample)
@@ -166,10 +180,19 @@ class Renderer:
         self._grid_rows = np.arange((h - 1) // s + 2) * s
         gr, gc = np.meshgrid(self._grid_rows, self._grid_cols, indexing="ij")
         self._grid_dirs = self._dirs(gr.ravel(), gc.ravel())
+        self._last: tuple[np.ndarray, RenderedFrame] | None = None  # (pose, its frame)
 
     def __deepcopy__(self, memo: dict) -> Renderer:
         """Itself: it is read-only once built (and open3d's scene cannot be copied), so forks share it."""
         return self
+
+    def __getstate__(self) -> dict:
+        """Pickled as its home and settings (a fork sent to a worker process); the scene and tables
+        are rebuilt where it is loaded, and render the same frames."""
+        return {"home": self._home, "intrinsics": self.intrinsics, "subsample": self._s, "n_threads": self._n_threads}
+
+    def __setstate__(self, state: dict) -> None:
+        self.__init__(state["home"], state["intrinsics"], subsample=state["subsample"], n_threads=state["n_threads"])
 
     def _cast_rays(self, origin: np.ndarray, R: np.ndarray, dirs_optical: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         rays = np.empty((len(dirs_optical), 6), np.float32)
@@ -221,11 +244,22 @@ class Renderer:
         return depth, tri
 
     def render(self, T_map_optical: np.ndarray) -> RenderedFrame:
-        """Render the view of a camera whose optical frame (z forward, x right, y down) is at T_map_optical."""
-        depth, tri = self.cast(T_map_optical)
-        return RenderedFrame(
+        """Render the view of a camera whose optical frame (z forward, x right, y down) is at T_map_optical.
+
+        The arrays of the frame are read-only; an unchanged pose returns the previous frame itself.
+        """
+        T = np.array(T_map_optical, dtype=np.float64)
+        # Bit patterns, not ==: -0.0 and 0.0 compare equal yet could round a ray differently.
+        if self._last is not None and T.shape == self._last[0].shape and T.tobytes() == self._last[0].tobytes():
+            return self._last[1]
+        depth, tri = self.cast(T)
+        frame = RenderedFrame(
             rgb=np.take(self._rgb, tri, axis=0),
             depth_m=depth,
             instance=np.take(self._instance, tri),
             category=np.take(self._category, tri),
         )
+        for array in (frame.rgb, frame.depth_m, frame.instance, frame.category):
+            array.flags.writeable = False
+        self._last = (T, frame)
+        return frame

@@ -41,6 +41,14 @@ def test_ids_of_a_stable_source_pass_through() -> None:
     assert mapping.objects == {i: i for i in (1, 2, 3, 5, 7)}
 
 
+def test_nodes_whose_ids_do_not_change_are_shared_not_copied() -> None:
+    graph = fixed_graph()
+    out, _ = StableIds().update(graph)
+    assert out == graph
+    assert all(out.objects[k] is o for k, o in graph.objects.items())
+    assert all(out.places[k] is p for k, p in graph.places.items())
+
+
 def test_a_renumbered_graph_keeps_every_id_and_the_prompt_text() -> None:
     ids = StableIds()
     before, _ = ids.update(fixed_graph())

@@ -104,3 +104,22 @@ def test_subsampled_casting_matches_a_ray_per_pixel(homes):
 def test_subsample_below_one_is_rejected():
     with pytest.raises(SimError, match="subsample=0"):
         Renderer(_wall_home(), ZED2I_640X360, subsample=0)
+
+
+def test_an_unchanged_pose_returns_the_previous_frame_read_only():
+    renderer = Renderer(_wall_home(), ZED2I_640X360)
+    pose = _pose(0.0, 0.0, 1.5, 0.0)
+    first = renderer.render(pose)
+    assert renderer.render(pose.copy()) is first
+    assert not any(a.flags.writeable for a in (first.rgb, first.depth_m, first.instance, first.category))
+    with pytest.raises(ValueError, match="read-only"):
+        first.depth_m[0, 0] = 1.0
+
+
+def test_a_new_pose_renders_anew_as_a_fresh_renderer_would():
+    renderer = Renderer(_wall_home(), ZED2I_640X360)
+    renderer.render(_pose(0.0, 0.0, 1.5, 0.0))
+    moved = renderer.render(_pose(0.5, 0.0, 1.5, 0.2))
+    fresh = Renderer(_wall_home(), ZED2I_640X360).render(_pose(0.5, 0.0, 1.5, 0.2))
+    for name in ("rgb", "depth_m", "instance", "category"):
+        assert getattr(moved, name).tobytes() == getattr(fresh, name).tobytes()
