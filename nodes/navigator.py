@@ -14,6 +14,7 @@ planner's frame (localnav_ros.navigator.map_frame). The scene graph must then be
 
 from __future__ import annotations
 
+import functools
 from collections.abc import Callable
 from typing import Any
 
@@ -60,7 +61,7 @@ class NavigatorNode(Node):
         self.map = MapFrame(map_frame, self.odom_frame) if map_frame != self.odom_frame else None
         labelspace_path = self.declare_parameter("labelspace_path", "")
         labelspace = load_labelspace(labelspace_path) if labelspace_path else None
-        self.decode = graph_decoder or (lambda data: from_dsg_bytes(data, labelspace))
+        self.decode = graph_decoder or functools.partial(from_dsg_bytes, labelspace=labelspace)  # picklable
         self.stable_ids = StableIds() if self.declare_parameter("stable_ids", True) else None
         self.bad_graphs = 0
         self.request_pub = self.create_publisher(

@@ -30,7 +30,7 @@ from localnav_ros.commands.options import (
 )
 from localnav_ros.decider.config import EMBEDDED_ADAPTER
 from localnav_ros.harness.evaluation import EPISODES_FILE, episode_jobs, evaluate
-from localnav_ros.harness.runner import decider_overrides, summary_table
+from localnav_ros.harness.runner import decider_config, decider_overrides, summary_table
 from localnav_ros.harness.scenarios import episode_tasks
 from localnav_ros.paths import CONFIG_DIR
 
@@ -80,7 +80,11 @@ def run_objectnav(args: argparse.Namespace) -> int:
     tasks = episode_tasks(args.split, args.episodes, args.seed)
     jobs = episode_jobs(tasks, run_config(args, args.platform or "handheld"), args.out / "outputs" if args.record else None)
     try:
-        content = evaluate(jobs, args.out, executor(args), resume=args.resume)
+        runner = executor(args)
+        try:
+            content = evaluate(jobs, args.out, runner, resume=args.resume)
+        finally:
+            runner.close()
     except SimError as exc:
         print(f"localnav eval objectnav: {exc}", file=sys.stderr)
         return 1
@@ -104,8 +108,12 @@ def run_ablation(args: argparse.Namespace) -> int:
         print(f"localnav eval ablation: {exc}", file=sys.stderr)
         return 2
     if not args.table_only:
-        for line in evaluate_rows(config, args.out, tuple(args.rows or ()), shard, executor(args)):
-            print(line)
+        runner = executor(args)
+        try:
+            for line in evaluate_rows(config, args.out, tuple(args.rows or ()), shard, runner):
+                print(line)
+        finally:
+            runner.close()
     try:
         tables, left_out = ablation_tables(config, args.out, args.format)
     except TrainingError as exc:
@@ -120,26 +128,14 @@ def run_ablation(args: argparse.Namespace) -> int:
 
 
 def run_decisions(args: argparse.Namespace) -> int:
-    from localnav_ros.decider import DeciderConfig, DeciderError, make_backend
+    from localnav_ros.decider import DeciderError, make_backend
     from localnav_ros.runtime.errors import RuntimeGraphError
-    from localnav_ros.runtime.parameters import declare_config, load_parameter_file, parameters_for
     from localnav_ros.training import TrainingError, load_traces
     from localnav_ros.training.agreement import agreement_table, decision_agreement
 
     try:
         overrides = {**decider_overrides(args.decider, args.model, args.lora), **parse_decider_params(args.decider_param)}
-        values = {**parameters_for(load_parameter_file(args.params), "vlm_decider"), **overrides}
-        base_seed = int(values.pop("seed", 0))
-        declared: set[str] = set()
-
-        def declare(name: str, default: object) -> object:
-            declared.add(name)
-            return values.get(name, default)  # declare_config checks the type against the default
-
-        config = declare_config(declare, DeciderConfig)
-        unknown = sorted(set(overrides) - declared)
-        if unknown:
-            raise DeciderError(f"no vlm_decider parameters {unknown}")
+        config, base_seed = decider_config(args.params, overrides)
         backend = make_backend(config)
         rows = load_traces(args.traces)
         if args.limit is not None and args.limit < len(rows):

@@ -49,13 +49,14 @@ def add_run_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--out", type=Path, default=Path("out/run"), help="folder for summary.json and outputs.mcap")
 
 
-def add_executor_arguments(parser: argparse.ArgumentParser) -> None:
-    """Where an evaluation's episodes run: --workers N processes here, or --ray on a cluster."""
-    parser.add_argument("--workers", type=positive_int, default=cores(),
-                        help=f"episodes run in this many processes (default: this machine's {cores()} cores); "
-                             "the results are those of --workers 1, episode by episode")
+def add_executor_arguments(parser: argparse.ArgumentParser, default_workers: int | None = None, what: str = "episodes") -> None:
+    """Where independent work runs: --workers N processes here (default: every core), or --ray on a cluster."""
+    workers = default_workers or cores()
+    parser.add_argument("--workers", type=positive_int, default=workers,
+                        help=f"{what} run in this many processes (default: {workers}); "
+                             "the results are those of --workers 1, one by one")
     parser.add_argument("--ray", metavar="ADDRESS",
-                        help="send the episodes to the Ray cluster at ADDRESS (HOST:PORT), or 'local' for a Ray "
+                        help=f"send the {what} to the Ray cluster at ADDRESS (HOST:PORT), or 'local' for a Ray "
                              "instance on this machine (needs the [cluster] extra; --workers is then ignored)")
 
 

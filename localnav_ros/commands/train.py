@@ -18,7 +18,7 @@ from dataclasses import replace
 from pathlib import Path
 from typing import Any
 
-from localnav_ros.commands.options import parse_decider_params
+from localnav_ros.commands.options import add_executor_arguments, executor, parse_decider_params
 from localnav_ros.decider.factory import BACKEND_FACTORIES
 from localnav_ros.paths import CONFIG_DIR
 from localnav_ros.training.errors import TrainingError
@@ -73,6 +73,7 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
     rl.add_argument("--reward", type=Path, default=TRAINING_CONFIG_DIR / "reward.yaml")
     rl.add_argument("--steps", type=int, default=None, help="override the config's steps")
     rl.add_argument("--out", type=Path, required=True)
+    add_executor_arguments(rl, default_workers=1, what="each group's branches (forks pickled to the workers)")
 
     export = verbs.add_parser("export", help="merge adapters and write GGUF (model and adapter)")
     export.add_argument("--base", default="embedded", help="'embedded', a GGUF or a Hugging Face folder")
@@ -205,7 +206,11 @@ def run_rl_verb(args: argparse.Namespace, cache_dir: Path) -> int:
     if args.steps is not None:
         config = dataclasses.replace(config, steps=args.steps)
     score = outcome_scorer(config_from_yaml(RewardConfig, args.reward))
-    result = rl_stage(config, load_factory(args.env), score, args.out, cache_dir)
+    runner = executor(args)
+    try:
+        result = rl_stage(config, load_factory(args.env), score, args.out, cache_dir, runner)
+    finally:
+        runner.close()
     last = result.stats[-1]
     print(f"adapter: {result.adapter_dir}")
     print(

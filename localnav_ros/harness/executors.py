@@ -29,6 +29,9 @@ class Executor(Protocol):
 
     def map_unordered(self, fn: Callable[[Any], Any], items: Sequence[Any]) -> Iterator[tuple[int, Any]]: ...
 
+    def close(self) -> None:
+        """Release the workers (processes, or a Ray instance this executor started)."""
+
 
 def cores() -> int:
     """The cores this process may run on (its CPU affinity, which containers and taskset narrow)."""
@@ -42,27 +45,38 @@ class SerialExecutor:
         for index, item in enumerate(items):
             yield index, fn(item)
 
+    def close(self) -> None:
+        """Nothing to stop."""
+
 
 class ProcessExecutor:
-    """N spawned worker processes on this machine; an exception in fn is raised here."""
+    """N spawned worker processes on this machine, started at the first use and kept until close();
+    an exception in fn is raised here."""
 
     def __init__(self, workers: int) -> None:
         if workers < 1:
             raise SimError(f"workers must be at least 1, got {workers}")
         self.workers = workers
+        self._pool: concurrent.futures.ProcessPoolExecutor | None = None
 
     def map_unordered(self, fn: Callable[[Any], Any], items: Sequence[Any]) -> Iterator[tuple[int, Any]]:
         if not items:
             return
-        context = multiprocessing.get_context("spawn")
-        with concurrent.futures.ProcessPoolExecutor(min(self.workers, len(items)), mp_context=context) as pool:
-            futures = {pool.submit(fn, item): index for index, item in enumerate(items)}
-            try:
-                for future in concurrent.futures.as_completed(futures):
-                    yield futures[future], future.result()
-            finally:  # an error or a stopped caller: what has not started does not start
-                for future in futures:
-                    future.cancel()
+        if self._pool is None:
+            self._pool = concurrent.futures.ProcessPoolExecutor(self.workers, mp_context=multiprocessing.get_context("spawn"))
+        futures = {self._pool.submit(fn, item): index for index, item in enumerate(items)}
+        try:
+            for future in concurrent.futures.as_completed(futures):
+                yield futures[future], future.result()
+        finally:  # an error or a stopped caller: what has not started does not start
+            for future in futures:
+                future.cancel()
+
+    def close(self) -> None:
+        """Stop the worker processes."""
+        if self._pool is not None:
+            self._pool.shutdown(cancel_futures=True)
+            self._pool = None
 
 
 class RayExecutor:
@@ -74,7 +88,8 @@ class RayExecutor:
         except ImportError as error:
             raise SimError("--ray needs Ray: pip install -e '.[cluster]'") from error
         self._ray = ray
-        if not ray.is_initialized():
+        self._started = not ray.is_initialized()
+        if self._started:
             if address == "local":
                 ray.init(num_cpus=cores(), include_dashboard=False, log_to_driver=False)
             else:
@@ -92,6 +107,12 @@ class RayExecutor:
         finally:
             for ref in pending:
                 ray.cancel(ref)
+
+    def close(self) -> None:
+        """Shut down the Ray connection (and the local instance) this executor started."""
+        if self._started:
+            self._ray.shutdown()
+            self._started = False
 
 
 def make_executor(workers: int, ray_address: str | None = None) -> Executor:

@@ -20,11 +20,13 @@ from typing import Any
 from tqdm import tqdm
 
 from localnav_ros.bags import BagWriter, Recorder
-from localnav_ros.decider.config import EMBEDDED_ADAPTER
+from localnav_ros.decider.config import EMBEDDED_ADAPTER, DeciderConfig
+from localnav_ros.decider.errors import DeciderError
 from localnav_ros.grid import GridError
 from localnav_ros.msgs import make
 from localnav_ros.paths import CONFIG_DIR, staged
 from localnav_ros.runtime import InProcessRuntime
+from localnav_ros.runtime.parameters import declare_config, load_parameter_file, parameters_for
 from localnav_ros.sim.agents import BodyPose
 from localnav_ros.sim.episodes import SequentialTask, is_success, shortest_route
 from localnav_ros.sim.errors import SimError
@@ -210,6 +212,29 @@ def decider_overrides(decider: str, model: str = "", lora: str = EMBEDDED_ADAPTE
     return overrides
 
 
+def decider_config(parameter_file: Path, overrides: dict[str, Any]) -> tuple[DeciderConfig, int]:
+    """The DeciderConfig the vlm_decider node would build from a parameter file's section and
+    overrides, and its run seed: what an offline decider (eval decisions, a benchmark) uses.
+
+    Raises:
+        DeciderError: for an override the node does not declare.
+        RuntimeGraphError: for an unreadable file or a value of the wrong type.
+    """
+    values = {**parameters_for(load_parameter_file(parameter_file), "vlm_decider"), **overrides}
+    base_seed = int(values.pop("seed", 0))
+    declared: set[str] = set()
+
+    def declare(name: str, default: object) -> object:
+        declared.add(name)
+        return values.get(name, default)  # declare_config checks the type against the default
+
+    config = declare_config(declare, DeciderConfig)
+    unknown = sorted(set(overrides) - declared)
+    if unknown:
+        raise DeciderError(f"no vlm_decider parameters {unknown}")
+    return config, base_seed
+
+
 def run_tasks(tasks: list, config: RunConfig, out: Path, rerun_path: Path | None = None,
               rerun_connect: str | None = None) -> dict:
     """Run every (home, task) pair, recording outputs into out; returns the summary.json content.
@@ -260,8 +285,10 @@ def summary_table(content: dict, written: Sequence[Path]) -> str:
                      f"{entry['spl']:5.2f} {entry['queries']:7d} {entry['repeats']:7d} {entry['tokens_per_query']:7.1f} "
                      f"{entry['decision_seconds']:8.2f}")
     agg = content["aggregate"]
+    left_out = int(agg.get("started_at_goal", 0))
+    at_goal = f" ({left_out} more started inside the success zone, not scored)" if left_out else ""
     lines.append(f"SR {agg['success']:.2f}  SPL {agg['spl']:.2f}  queries {agg['queries']:.1f}  repeats {agg['repeats']:.2f}  "
                  f"tokens/query {agg['tokens_per_query']:.1f} ({agg['generated_tokens_per_query']:.1f} generated)  "
                  f"decision {agg['decision_seconds']:.2f} s  "
-                 f"over {int(agg['episodes'])} goals; wrote {' and '.join(str(p) for p in written)}")
+                 f"over {int(agg['episodes'])} goals{at_goal}; wrote {' and '.join(str(p) for p in written)}")
     return "\n".join(lines)

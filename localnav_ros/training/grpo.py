@@ -23,6 +23,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Protocol
 
+from localnav_ros.harness.executors import Executor, SerialExecutor
 from localnav_ros.paths import git_revision
 from localnav_ros.training.checkpoint import CheckpointMeta, write_meta
 from localnav_ros.training.config import GrpoConfig, config_to_dict
@@ -30,14 +31,17 @@ from localnav_ros.training.errors import TrainingError
 from localnav_ros.training.rewards import RewardComponents, RewardConfig, StepOutcome, score_outcome
 
 __all__ = [
+    "BranchJob",
     "BranchingEnv",
     "Completion",
     "GrpoResult",
     "GrpoStepStats",
     "build_policy",
     "group_advantages",
+    "OutcomeScorer",
     "outcome_scorer",
     "run_grpo",
+    "score_branch",
 ]
 
 logger = logging.getLogger(__name__)
@@ -77,13 +81,36 @@ Scorer = Callable[[BranchingEnv, Completion], RewardComponents]
 """score(branch, completion): execute the completion in `branch` (a fresh fork) and score it."""
 
 
+@dataclass(frozen=True)
+class OutcomeScorer:
+    """The paper's reward: execute in the branch, score its StepOutcome with rewards.score_outcome.
+
+    A dataclass rather than a closure, so it travels to the worker processes that run branches.
+    """
+
+    config: RewardConfig
+
+    def __call__(self, branch: BranchingEnv, completion: Completion) -> RewardComponents:
+        return score_outcome(branch.execute(completion), self.config)
+
+
 def outcome_scorer(config: RewardConfig) -> Scorer:
-    """The paper's reward: execute in the branch, score its StepOutcome with rewards.score_outcome."""
+    """The paper's reward as a Scorer (OutcomeScorer)."""
+    return OutcomeScorer(config)
 
-    def score(branch: BranchingEnv, completion: Completion) -> RewardComponents:
-        return score_outcome(branch.execute(completion), config)
 
-    return score
+@dataclass(frozen=True)
+class BranchJob:
+    """One completion to run in its own fork: what score_branch needs, picklable for other processes."""
+
+    score: Scorer
+    branch: BranchingEnv
+    completion: Completion
+
+
+def score_branch(job: BranchJob) -> tuple[RewardComponents, BranchingEnv]:
+    """Run and score one completion in its fork; the fork comes back too, since the episode may go on from it."""
+    return job.score(job.branch, job.completion), job.branch
 
 
 @dataclass(frozen=True)
@@ -247,8 +274,12 @@ def run_grpo(
     new_episode: Callable[[int], BranchingEnv],
     score: Scorer,
     out_dir: Path,
+    executor: Executor | None = None,
 ) -> GrpoResult:
     """Train `model` (a peft model with a trainable RL adapter) for config.steps optimiser steps.
+
+    A group's branches run on executor (default: this process), the same executors closed-loop
+    evaluation uses; in worker processes each fork travels there pickled and comes back executed.
 
     Args:
         config: GRPO settings.
@@ -257,6 +288,7 @@ def run_grpo(
         new_episode: seed -> a fresh episode (the runner's homes and goals).
         score: score(branch, completion) -> RewardComponents, called once per fresh fork.
         out_dir: Where out_dir/adapter and its provenance go.
+        executor: Where the branches run (harness.executors; SerialExecutor when None).
 
     Raises:
         TrainingError: when the model has no trainable parameters.
@@ -286,8 +318,10 @@ def run_grpo(
             generated, completions = sample_group(
                 model, tokenizer, ids, config, seed=config.seed * 1_000_003 + step * 101 + group,
             )
-            branches = [env.fork() for _ in completions]
-            rewards = [score(branch, completion).total for branch, completion in zip(branches, completions)]
+            jobs = [BranchJob(score, env.fork(), completion) for completion in completions]
+            scored = dict((executor or SerialExecutor()).map_unordered(score_branch, jobs))
+            rewards = [scored[i][0].total for i in range(len(jobs))]
+            branches = [scored[i][1] for i in range(len(jobs))]
             advantages = group_advantages(rewards)
             model.train()
             loss, mean_kl = group_loss(

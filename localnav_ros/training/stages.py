@@ -12,6 +12,7 @@ from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
+from localnav_ros.harness.executors import Executor
 from localnav_ros.paths import git_revision
 from localnav_ros.training.checkpoint import CheckpointMeta, write_meta
 from localnav_ros.training.config import GrpoConfig, QuantizeConfig, SftConfig, config_to_dict
@@ -51,15 +52,17 @@ def sft_stage(
 
 
 def rl_stage(
-    config: GrpoConfig, new_episode: Callable[[int], BranchingEnv], score: Scorer, out_dir: Path, cache_dir: Path
+    config: GrpoConfig, new_episode: Callable[[int], BranchingEnv], score: Scorer, out_dir: Path, cache_dir: Path,
+    executor: Executor | None = None,
 ) -> GrpoResult:
-    """GRPO on top of the base (plus the SFT adapter, if configured) in the caller's episodes."""
+    """GRPO on top of the base (plus the SFT adapter, if configured) in the caller's episodes, the
+    branches on executor (this process by default)."""
     from localnav_ros.training.models import load_model_and_tokenizer, resolve_base
 
     base_dir = resolve_base(config.base_model, cache_dir)
     model, tokenizer = load_model_and_tokenizer(base_dir, config.dtype)
     policy = build_policy(model, config, Path(config.sft_adapter) if config.sft_adapter else None)
-    return run_grpo(config, policy, tokenizer, new_episode, score, out_dir)
+    return run_grpo(config, policy, tokenizer, new_episode, score, out_dir, executor)
 
 
 @dataclass(frozen=True)

@@ -79,7 +79,11 @@ def test_one_worker_runs_here_and_more_spawn_processes():
 @pytest.mark.slow
 def test_two_workers_give_the_outcomes_of_one_episode_by_episode(jobs, tmp_path):
     serial = evaluate(jobs, tmp_path / "one", SerialExecutor())
-    parallel = evaluate(jobs, tmp_path / "two", ProcessExecutor(2))
+    workers = ProcessExecutor(2)
+    try:
+        parallel = evaluate(jobs, tmp_path / "two", workers)
+    finally:
+        workers.close()
     assert outcomes(parallel) == outcomes(serial)
     assert [e["episode_id"] for e in serial["episodes"]] == [j.task.legs[0].episode_id for j in jobs]
     assert parallel["aggregate"]["success"] == serial["aggregate"]["success"]
@@ -115,11 +119,10 @@ def test_a_killed_evaluation_resumes_to_the_summary_of_an_uninterrupted_one(tmp_
 
 @pytest.mark.slow
 def test_a_local_ray_instance_gives_the_same_outcomes(jobs, tmp_path):
-    import ray  # the [cluster] extra, which make setup installs
-
+    ray = make_executor(1, "local")  # Ray is the [cluster] extra, which make setup installs
     try:
-        on_ray = evaluate(jobs[:2], tmp_path / "ray", make_executor(1, "local"))
+        on_ray = evaluate(jobs[:2], tmp_path / "ray", ray)
     finally:
-        ray.shutdown()
+        ray.close()
     here = evaluate(jobs[:2], tmp_path / "here", SerialExecutor())
     assert outcomes(on_ray) == outcomes(here)

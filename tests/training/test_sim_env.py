@@ -74,3 +74,22 @@ def test_one_grpo_step_in_the_simulator(tiny_model, tiny_tokenizer, tmp_path):
     # and an invalid answer earns the worst brevity term however short it is: 0.25 * -1
     assert stat.mean_reward == pytest.approx(-0.25) and stat.mean_tokens <= 8
     assert (result.adapter_dir / "adapter_config.json").is_file()
+
+
+def test_branches_scored_in_worker_processes_match_branches_scored_here():
+    from localnav_ros.harness.executors import ProcessExecutor, SerialExecutor
+    from localnav_ros.training.grpo import BranchJob, score_branch
+
+    env = new_episode(0)
+    score = outcome_scorer(RewardConfig())
+    completions = [teacher_answer(env), Completion("<ACTION> done() </ACTION>", 8), Completion("no action here", 3)]
+    here = dict(SerialExecutor().map_unordered(score_branch, [BranchJob(score, env.fork(), c) for c in completions]))
+    workers = ProcessExecutor(2)
+    try:
+        there = dict(workers.map_unordered(score_branch, [BranchJob(score, env.fork(), c) for c in completions]))
+    finally:
+        workers.close()
+    assert [there[i][0] for i in range(3)] == [here[i][0] for i in range(3)]
+    # The executed fork comes back, so the episode can go on from it.
+    assert there[0][1].prompt() == here[0][1].prompt() != env.prompt()
+    assert there[1][1].finished() and not env.finished()
