@@ -2,7 +2,10 @@
 
 SPL follows Anderson et al. 2018, "On Evaluation of Embodied Navigation Agents": for an episode
 with success S, shortest-path length l and the agent's path length p, SPL = S * l / max(p, l);
-the aggregate is the mean over episodes.
+the aggregate is the mean over episodes. An episode that starts inside the success zone (a leg of
+a sequential task that begins where the previous goal was found, next to the next one) proves
+nothing: as Habitat leaves such episodes out of its datasets, the aggregate leaves them out and
+counts them apart (`started_at_goal`).
 """
 
 from __future__ import annotations
@@ -13,6 +16,9 @@ from dataclasses import asdict, dataclass
 import numpy as np
 
 from localnav_ros.sim.errors import SimError
+
+AT_GOAL_M = 0.1
+"""A start this close (geodesic) to the nearest success view point lies inside the success zone."""
 
 AGGREGATED = (
     "success", "spl", "queries", "repeats", "tokens_per_query", "generated_tokens_per_query", "decision_seconds",
@@ -66,6 +72,7 @@ class EpisodeMetrics:
     prompt_seconds: float
     generation_seconds: float
     runtime_s: float
+    started_at_goal: bool = False
 
     def to_dict(self) -> dict:
         """A JSON-ready dict."""
@@ -119,15 +126,21 @@ def episode_metrics(
         prompt_seconds=float(np.sum(query_prompt_seconds)),
         generation_seconds=float(np.sum(query_generation_seconds)),
         runtime_s=float(runtime_s),
+        started_at_goal=bool(geodesic_m < AT_GOAL_M),
     )
 
 
 def aggregate(results: Sequence[EpisodeMetrics]) -> dict[str, float]:
-    """Means of the aggregated fields over episodes (success as the success rate), plus the count."""
+    """Means of the aggregated fields over the episodes that did not start at the goal (success as
+    the success rate), their count, and the count of those left out."""
     if not results:
         raise SimError("no episode results to aggregate; run at least one episode")
-    out = {k: float(np.mean([float(getattr(r, k)) for r in results])) for k in AGGREGATED}
-    out["episodes"] = float(len(results))
+    scored = [r for r in results if not r.started_at_goal]
+    if not scored:
+        raise SimError(f"all {len(results)} episodes started inside the success zone; there is nothing to score")
+    out = {k: float(np.mean([float(getattr(r, k)) for r in scored])) for k in AGGREGATED}
+    out["episodes"] = float(len(scored))
+    out["started_at_goal"] = float(len(results) - len(scored))
     return out
 
 

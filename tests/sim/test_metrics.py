@@ -72,3 +72,13 @@ def test_summary_has_one_entry_per_episode_and_the_means():
 
 def test_polyline_length():
     assert polyline_length_m([(0, 0, 0), (0, 3, 4)]) == pytest.approx(5.0)
+
+
+def test_episodes_that_start_inside_the_success_zone_are_counted_apart():
+    at_goal = episode_metrics("a", "bed", True, 0.0, 0.0)
+    results = [at_goal, episode_metrics("b", "bed", False, 3.0, 4.0)]
+    assert at_goal.started_at_goal and not results[1].started_at_goal
+    agg = aggregate(results)
+    assert (agg["success"], agg["episodes"], agg["started_at_goal"]) == (0.0, 1.0, 1.0)
+    with pytest.raises(SimError, match="nothing to score"):
+        aggregate([at_goal])
