@@ -14,6 +14,7 @@ import yaml
 from localnav_ros.decider.config import EMBEDDED_ADAPTER
 from localnav_ros.harness.executors import Executor, cores, make_executor
 from localnav_ros.harness.runner import RunConfig, decider_overrides
+from localnav_ros.paths import CONFIG_DIR
 from localnav_ros.training.errors import TrainingError
 
 LORA_HELP = ("LoRA adapter GGUF on top of the model; 'embedded' (default): the SFT adapter shipped for the "
@@ -47,6 +48,9 @@ def add_run_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--max-leg-s", type=positive_float, default=400.0, help="sim seconds one goal may take")
     parser.add_argument("--max-queries", type=positive_int, default=25, help="VLM queries one goal may take (navigator)")
     parser.add_argument("--out", type=Path, default=Path("out/run"), help="folder for summary.json and outputs.mcap")
+    parser.add_argument("--params", type=Path, action="append", default=[], metavar="FILE",
+                        help="a further ROS parameter file, over config/sim.yaml (e.g. config/prompt_cache_friendly.yaml); "
+                             "repeat")
 
 
 def add_executor_arguments(parser: argparse.ArgumentParser, default_workers: int | None = None, what: str = "episodes") -> None:
@@ -87,7 +91,8 @@ def add_rerun_connect_argument(parser: argparse.ArgumentParser) -> None:
 def run_config(args: argparse.Namespace, platform: str) -> RunConfig:
     """The RunConfig that run and eval's options describe."""
     return RunConfig(platform=platform, mode=args.mode, decider=decider_overrides(args.decider, args.model, args.lora),
-                     navigator={"max_queries": args.max_queries}, max_leg_s=args.max_leg_s, seed=args.seed)
+                     navigator={"max_queries": args.max_queries}, max_leg_s=args.max_leg_s, seed=args.seed,
+                     parameter_files=(CONFIG_DIR / "sim.yaml", *args.params))
 
 
 def parse_decider_params(pairs: list[str]) -> dict[str, Any]:

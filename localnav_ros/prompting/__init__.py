@@ -12,7 +12,15 @@ from localnav_ros.prompting.frame_buffer import FrameBuffer, FrameBufferConfig
 from localnav_ros.prompting.marks import CameraFrame, Mark, MarksConfig, project, room_colour, set_of_marks
 from localnav_ros.prompting.panorama import Panorama, PanoramaConfig, camera_yaw_rad, order_views, stitch_panorama
 from localnav_ros.prompting.stable_ids import IdMapping, StableIds, StableIdsConfig
-from localnav_ros.prompting.text import ImageSummary, PromptText, TextConfig, object_token, prompt_text, room_token
+from localnav_ros.prompting.text import (
+    ImageSummary,
+    PromptText,
+    SectionOrder,
+    TextConfig,
+    object_token,
+    prompt_text,
+    room_token,
+)
 from localnav_ros.prompting.tokens import LlamaTokenCounter, TokenCounter, estimate_tokens, smollm2_gguf_path
 from localnav_ros.prompting.wording import WORDINGS, PromptStyle, Wording, parse_style
 
@@ -36,6 +44,7 @@ __all__ = [
     "PromptError",
     "PromptStyle",
     "PromptText",
+    "SectionOrder",
     "StableIds",
     "StableIdsConfig",
     "TextConfig",

@@ -14,6 +14,7 @@ import math
 import re
 from collections.abc import Sequence
 from dataclasses import dataclass
+from enum import Enum
 
 from localnav_ros.navigator.history import HistoryEntry, recent_lines
 from localnav_ros.prompting.colours import UNSURE
@@ -23,18 +24,35 @@ from localnav_ros.prompting.wording import WORDINGS, PromptStyle, Wording
 from localnav_ros.scene_graph.types import ObjectNode, SceneGraph, ground_distance_m
 
 
+class SectionOrder(str, Enum):
+    """Where the sections that change at every decision go.
+
+    PAPER is the appendix figure's order: role, objective, current state, history, the rooms and
+    their objects, the images, actions, rules, response format. Only the text before the current
+    state is the same from one decision to the next, so llama.cpp can keep little of its KV cache.
+    CACHE_FRIENDLY puts what stays the same within an episode first (role, objective, actions,
+    response format), then the rules (they name the rooms found so far), the rooms and their
+    objects, and last what changes at every decision (current state, history, images).
+    """
+
+    PAPER = "paper"
+    CACHE_FRIENDLY = "cache_friendly"
+
+
 @dataclass(frozen=True)
 class TextConfig:
     """What goes into the prompt text.
 
     Attributes:
         style: normal, caveman or no_cot.
+        section_order: paper (the default) or cache_friendly (SectionOrder).
         token_budget: the whole text must fit in this many tokens (by the composer's counter).
         near_radius_m: "Objects within" radius, ground-plane distance to the object's box.
         max_history: at most this many past actions are shown.
     """
 
     style: PromptStyle = PromptStyle.NORMAL
+    section_order: SectionOrder = SectionOrder.PAPER
     token_budget: int = 1500
     near_radius_m: float = 1.0
     max_history: int = 8
@@ -144,9 +162,7 @@ def _page(
     if agent is not None:
         distances = ((ground_distance_m(o, agent), o.id) for o in graph.objects.values())
         near = sorted((d, i) for d, i in distances if d <= config.near_radius_m)
-    head = [
-        [w.role],
-        [w.objective.format(goal=goal)],
+    state = [
         [
             w.state_header,
             w.location.format(room=location),
@@ -164,22 +180,27 @@ def _page(
     ]
     if members.get(None):
         groups.append((w.unassigned, tuple(members[None])))
-    tail = []
+    images = []
     marked: set[int] = set()
     if camera is not None:
-        tail.append([w.camera.format(ids=_join([str(i) for i in camera.marked_object_ids], w))])
+        images.append([w.camera.format(ids=_join([str(i) for i in camera.marked_object_ids], w))])
         marked |= set(camera.marked_object_ids)
     if panorama is not None:
         room = panorama.room_id
         where = w.panorama_where.format(room=room_token(room)) if room is not None and room in graph.rooms else ""
         which = w.image_ordinals[1 if camera is not None else 0]
         ids = _join([str(i) for i in panorama.marked_object_ids], w)
-        tail.append([w.panorama.format(which=which, where=where, views=panorama.views, ids=ids)])
+        images.append([w.panorama.format(which=which, where=where, views=panorama.views, ids=ids)])
         marked |= set(panorama.marked_object_ids)
-    tail.append([w.actions_header, *(a.format(radius_m=config.near_radius_m) for a in w.actions)])
+    actions = [w.actions_header, *(a.format(radius_m=config.near_radius_m) for a in w.actions)]
     room_ids = _join([room_token(r) for r in graph.rooms], w)
-    tail.append([w.rules_header, *(r.format(room_ids=room_ids) for r in w.rules)])
-    tail.append([w.format_header, *w.format_lines])
+    rules = [w.rules_header, *(r.format(room_ids=room_ids) for r in w.rules)]
+    response = [w.format_header, *w.format_lines]
+    intro = [[w.role], [w.objective.format(goal=goal)]]
+    if config.section_order is SectionOrder.CACHE_FRIENDLY:
+        head, tail = [*intro, actions, response, rules], [*state, *images]
+    else:
+        head, tail = [*intro, *state], [*images, actions, rules, response]
     return _Page(
         head="\n\n".join("\n".join(lines) for lines in head),
         tail="\n\n".join("\n".join(lines) for lines in tail),

@@ -14,6 +14,7 @@ from localnav_ros.prompting import (
     ImageSummary,
     PromptError,
     PromptStyle,
+    SectionOrder,
     TextConfig,
     estimate_tokens,
     parse_style,
@@ -60,6 +61,27 @@ def test_sections_come_in_the_papers_order() -> None:
     for action in ("navigate(object_id)", "explore(room_id)", "find_new_rooms()", "done()"):
         assert action in text
     assert "Valid room ids: R(0), R(1)." in text
+
+
+def test_the_cache_friendly_order_puts_what_changes_at_each_decision_last() -> None:
+    config = TextConfig(section_order=SectionOrder.CACHE_FRIENDLY)
+    text = prompt_text(fixed_graph(), "a sofa", fixed_history(), config, camera=ImageSummary((1,))).text
+    heads = ["ROLE:", "OBJECTIVE:", "AVAILABLE ACTIONS:", "<ACTION>", "DECISION RULES:", "ROOMS (Scene Graph):",
+             "Current Location: R(0)", "- navigate(2): reached", "CAMERA"]
+    positions = [text.index(h) for h in heads]
+    assert positions == sorted(positions)
+    paper = prompt_text(fixed_graph(), "a sofa", fixed_history(), camera=ImageSummary((1,))).text
+    assert sorted(text.strip().split("\n\n")) == sorted(paper.strip().split("\n\n"))  # the same, reordered
+
+
+def test_the_cache_friendly_order_shares_a_longer_prefix_between_decisions() -> None:
+    def shared_prefix(order: SectionOrder) -> int:
+        config = TextConfig(section_order=order)
+        before = prompt_text(fixed_graph(), "a sofa", fixed_history()[:1], config).text
+        after = prompt_text(fixed_graph(), "a sofa", fixed_history(), config).text  # one more action done
+        return len(os.path.commonprefix([before, after]))
+
+    assert shared_prefix(SectionOrder.CACHE_FRIENDLY) > 2 * shared_prefix(SectionOrder.PAPER)
 
 
 def test_panorama_paragraph_appears_only_with_a_panorama() -> None:
