@@ -5,7 +5,7 @@ One run on one machine, the same val episodes throughout:
    adapter), this checkout on one core (`--workers 1`, the process pinned to one CPU), and, with
    --baseline REV, the same command of revision REV (a temporary git worktree) on the same core.
    Their per-episode outcomes (everything but the wall-clock timings) must be identical; the
-   script says whether they are.
+   script lists any difference and exits 1.
 2. Worker scaling: the same episodes with --workers 1 and with --workers N (every core), wall time.
 3. The embedded decider's prompt and generated tokens per second in those episodes (llama.cpp's
    own counters) against the memory-bandwidth limit of generation (bandwidth / model bytes), and
@@ -61,6 +61,17 @@ def timed(command: list[str], root: Path, cpus: set[int] | None) -> float:
 
 def episodes_of(out: Path) -> list[dict]:
     return json.loads((out / "summary.json").read_text())["episodes"]
+
+
+def differences(ours: list[dict], theirs: list[dict]) -> list[str]:
+    """Per-episode outcome fields that differ, on the fields both runs report (an older revision has fewer)."""
+    if [e["episode_id"] for e in ours] != [e["episode_id"] for e in theirs]:
+        return ["the runs hold other episodes"]
+    out = []
+    for a, b in zip(ours, theirs):
+        a, b = outcome(a), outcome(b)
+        out += [f"{a['episode_id']} {k}: {a[k]} != {b[k]}" for k in sorted(set(a) & set(b)) if a[k] != b[k]]
+    return out
 
 
 def decider_sweep(bag: Path, settings: list[tuple[int, int, bool]]) -> list[dict]:
@@ -143,7 +154,7 @@ def main() -> int:
                 row["seconds_all_cores"] = timed(eval_command(PROJECT_ROOT, decider, n, args.seed, out / "all", cores()),
                                                  PROJECT_ROOT, None)
                 episodes = episodes_of(out / "one")
-                row["workers_identical"] = [outcome(e) for e in episodes] == [outcome(e) for e in episodes_of(out / "all")]
+                row["worker_differences"] = differences(episodes, episodes_of(out / "all"))
                 row["episodes_per_core_hour"] = 3600 * len(episodes) / row["seconds_one_core"]
                 row["worker_speedup"] = row["seconds_one_core"] / row["seconds_all_cores"]
                 row["success_rate"] = sum(e["success"] for e in episodes) / len(episodes)
@@ -152,8 +163,7 @@ def main() -> int:
                         eval_command(baseline_root, decider, n, args.seed, out / "baseline", None), baseline_root, one_core)
                     row["baseline_episodes_per_core_hour"] = 3600 * len(episodes) / row["baseline_seconds_one_core"]
                     row["speedup_vs_baseline"] = row["baseline_seconds_one_core"] / row["seconds_one_core"]
-                    row["baseline_identical"] = [outcome(e) for e in episodes] == \
-                        [outcome(e) for e in episodes_of(out / "baseline")]
+                    row["baseline_differences"] = differences(episodes, episodes_of(out / "baseline"))
                 if decider == "llama_cpp":
                     prompt_tokens = sum(e["queries"] * (e["tokens_per_query"] - e["generated_tokens_per_query"])
                                         for e in episodes)
@@ -192,8 +202,8 @@ def main() -> int:
             figures.append(f"{decider}_speedup_vs_baseline={row['speedup_vs_baseline']:.2f}")
     print(f"wrote {args.results}")
     print("BENCH eval " + " ".join(figures))
-    identical = all(row["workers_identical"] and row.get("baseline_identical", True)
-                    for row in results["deciders"].values())
+    identical = not any(row["worker_differences"] or row.get("baseline_differences")
+                        for row in results["deciders"].values())
     return 0 if identical else 1
 
 

@@ -45,6 +45,8 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
     add_executor_arguments(objectnav)
     objectnav.add_argument("--episodes", type=positive_int, default=100)
     objectnav.add_argument("--split", choices=("train", "val", "test"), default="test")
+    objectnav.add_argument("--episodes-per-home", type=positive_int, default=10,
+                           help="episodes drawn in each home (1: as many homes as episodes)")
     objectnav.add_argument("--resume", action="store_true",
                            help="go on with the episodes.jsonl in --out: run only the episodes not in it yet")
     objectnav.add_argument("--record", action="store_true",
@@ -77,7 +79,7 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
 def run_objectnav(args: argparse.Namespace) -> int:
     from localnav_ros.sim.errors import SimError
 
-    tasks = episode_tasks(args.split, args.episodes, args.seed)
+    tasks = episode_tasks(args.split, args.episodes, args.seed, args.episodes_per_home)
     jobs = episode_jobs(tasks, run_config(args, args.platform or "handheld"), args.out / "outputs" if args.record else None)
     try:
         runner = executor(args)

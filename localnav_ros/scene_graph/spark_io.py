@@ -233,9 +233,24 @@ def _xyz(values: Any) -> tuple[float, float, float]:
     return (x, y, z)
 
 
+_last_decoded: list[tuple[bytes, LabelSpace | None, SceneGraph]] = []
+"""The payload decoded last in this process, with its label space and graph (from_dsg_bytes)."""
+
+
 def from_dsg_bytes(data: bytes, labelspace: LabelSpace | None = None) -> SceneGraph:
-    """Our SceneGraph from a DsgUpdate payload (DynamicSceneGraph binary)."""
-    return from_spark_dsg(_from_binary(data), labelspace)
+    """Our SceneGraph from a DsgUpdate payload (DynamicSceneGraph binary).
+
+    In one process an update reaches several consumers (the composer and the navigator of an
+    in-process graph), which decode the same payload; so the last decode is kept and handed out
+    again for equal bytes and the same label space. The graph is then shared: treat it as
+    read-only, as every consumer does (StableIds and the navigator build new graphs from it).
+    """
+    data = bytes(data)
+    if _last_decoded and _last_decoded[0][1] is labelspace and _last_decoded[0][0] == data:
+        return _last_decoded[0][2]
+    graph = from_spark_dsg(_from_binary(data), labelspace)
+    _last_decoded[:] = [(data, labelspace, graph)]
+    return graph
 
 
 def _from_binary(data: bytes) -> Any:

@@ -39,6 +39,16 @@ def test_dsg_update_payload_round_trips_the_graph():
     assert back == graph
 
 
+def test_consumers_of_one_update_share_its_decode_and_other_payloads_decode_afresh():
+    payload, labels = to_dsg_bytes(small_graph()), load_labelspace()
+    first = from_dsg_bytes(payload, labels)
+    assert from_dsg_bytes(bytearray(payload), labels) is first  # equal bytes, the same label space
+    assert from_dsg_bytes(payload) is not first and from_dsg_bytes(payload).objects[3].label == "chair"
+    moved = small_graph()
+    moved.agent_position_m = (1.0, 0.0, 0.9)
+    assert from_dsg_bytes(to_dsg_bytes(moved), labels).agent_position_m == (1.0, 0.0, 0.9)
+
+
 def test_the_payload_has_hydras_layers_and_symbols():
     dsg = spark_dsg.DynamicSceneGraph.from_binary(to_dsg_bytes(small_graph()))
     counts = Counter((layer.id, node.id.category) for layer in dsg.layers for node in layer.nodes)
