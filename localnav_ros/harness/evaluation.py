@@ -17,7 +17,7 @@ from __future__ import annotations
 import dataclasses
 import json
 import os
-from collections.abc import Callable, Sequence
+from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -116,10 +116,10 @@ class EpisodeLog:
         self.path = path
         path.parent.mkdir(parents=True, exist_ok=True)
         self.entries = read_episodes(path, header) if resume and path.is_file() and path.stat().st_size else {}
-        if not self.entries:
-            path.write_text(json.dumps(header) + "\n")
-        else:  # rewrite without a torn last line, so appends start on a line of their own
-            path.write_text("".join(json.dumps(r) + "\n" for r in [header, *self.entries.values()]))
+        # Written anew without a torn last line, so appends start on a line of their own; replaced
+        # in one rename, so a stop while writing it loses nothing.
+        with staged(path) as fresh:
+            fresh.write_text("".join(json.dumps(r) + "\n" for r in [header, *self.entries.values()]))
         self._file = path.open("a")
 
     def append(self, entry: dict) -> None:
@@ -132,12 +132,11 @@ class EpisodeLog:
         self._file.close()
 
 
-def evaluate(jobs: Sequence[Job], out: Path, executor: Executor, resume: bool = False,
-             on_episode: Callable[[dict], None] | None = None) -> dict:
+def evaluate(jobs: Sequence[Job], out: Path, executor: Executor, resume: bool = False) -> dict:
     """Run every job not already in out/episodes.jsonl on executor; returns the summary.json content.
 
     Entries are appended as jobs finish; summary.json (every episode, in job order) is written
-    when all are in. on_episode sees each new entry (the caller's progress output).
+    when all are in. A progress bar shows the episodes done, the success rate so far and the time left.
 
     Raises:
         SimError: for a resume into another evaluation's file, or two jobs with one episode id.
@@ -153,8 +152,6 @@ def evaluate(jobs: Sequence[Job], out: Path, executor: Executor, resume: bool = 
             for _, entries in executor.map_unordered(run_job, todo):
                 for entry in entries:
                     log.append(entry)
-                    if on_episode is not None:
-                        on_episode(entry)
                 bar.update(len(entries))
                 successes = sum(bool(e["success"]) for e in log.entries.values())
                 bar.set_postfix(sr=f"{successes / len(log.entries):.2f}")
