@@ -15,9 +15,13 @@ sends the work there; `--ray local` starts a Ray instance on this machine for th
 
 from __future__ import annotations
 
-import concurrent.futures
+import ctypes
+import functools
 import multiprocessing
+import multiprocessing.pool
 import os
+import signal
+import sys
 from collections.abc import Callable, Iterator, Sequence
 from typing import Any, Protocol
 
@@ -49,6 +53,21 @@ class SerialExecutor:
         """Nothing to stop."""
 
 
+_PR_SET_PDEATHSIG = 1  # prctl option (linux/prctl.h)
+
+
+def _die_with_parent() -> None:
+    """Worker start-up: on Linux, be killed when the process that started the workers dies, so a
+    kill -9 of an evaluation leaves no worker running on."""
+    if sys.platform.startswith("linux"):
+        ctypes.CDLL(None, use_errno=True).prctl(_PR_SET_PDEATHSIG, signal.SIGKILL)
+
+
+def _indexed(fn: Callable[[Any], Any], pair: tuple[int, Any]) -> tuple[int, Any]:
+    index, item = pair
+    return index, fn(item)
+
+
 class ProcessExecutor:
     """N spawned worker processes on this machine, started at the first use and kept until close();
     an exception in fn is raised here."""
@@ -57,25 +76,20 @@ class ProcessExecutor:
         if workers < 1:
             raise SimError(f"workers must be at least 1, got {workers}")
         self.workers = workers
-        self._pool: concurrent.futures.ProcessPoolExecutor | None = None
+        self._pool: multiprocessing.pool.Pool | None = None
 
     def map_unordered(self, fn: Callable[[Any], Any], items: Sequence[Any]) -> Iterator[tuple[int, Any]]:
         if not items:
             return
         if self._pool is None:
-            self._pool = concurrent.futures.ProcessPoolExecutor(self.workers, mp_context=multiprocessing.get_context("spawn"))
-        futures = {self._pool.submit(fn, item): index for index, item in enumerate(items)}
-        try:
-            for future in concurrent.futures.as_completed(futures):
-                yield futures[future], future.result()
-        finally:  # an error or a stopped caller: what has not started does not start
-            for future in futures:
-                future.cancel()
+            self._pool = multiprocessing.get_context("spawn").Pool(self.workers, initializer=_die_with_parent)
+        yield from self._pool.imap_unordered(functools.partial(_indexed, fn), enumerate(items))
 
     def close(self) -> None:
-        """Stop the worker processes."""
+        """Stop the worker processes (whatever they still run is abandoned)."""
         if self._pool is not None:
-            self._pool.shutdown(cancel_futures=True)
+            self._pool.terminate()
+            self._pool.join()
             self._pool = None
 
 

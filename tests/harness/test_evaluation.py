@@ -7,6 +7,7 @@ import signal
 import subprocess
 import sys
 import time
+from pathlib import Path
 
 import pytest
 
@@ -91,26 +92,37 @@ def test_two_workers_give_the_outcomes_of_one_episode_by_episode(jobs, tmp_path)
     assert len(lines) == 1 + len(jobs)
 
 
+def children(pid):
+    return [int(c) for c in Path(f"/proc/{pid}/task/{pid}/children").read_text().split()]
+
+
 @pytest.mark.slow
 def test_a_killed_evaluation_resumes_to_the_summary_of_an_uninterrupted_one(tmp_path):
     command = [sys.executable, "-m", "localnav_ros.cli", "eval", "objectnav", "--decider", "teacher", "--split", "val",
-               "--episodes", "3", "--seed", "7", "--max-leg-s", "30", "--workers", "1"]
-    whole = subprocess.run([*command, "--out", str(tmp_path / "whole")], capture_output=True, text=True)
+               "--episodes", "3", "--seed", "7", "--max-leg-s", "30"]
+    whole = subprocess.run([*command, "--out", str(tmp_path / "whole"), "--workers", "1"], capture_output=True, text=True)
     assert whole.returncode == 0, whole.stderr
     killed = tmp_path / "killed"
-    process = subprocess.Popen([*command, "--out", str(killed)], stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    process = subprocess.Popen([*command, "--out", str(killed), "--workers", "2"], stdout=subprocess.DEVNULL,
+                               stderr=subprocess.DEVNULL)
     log = killed / EPISODES_FILE
     deadline = time.monotonic() + 300
     while time.monotonic() < deadline and process.poll() is None:
         if log.is_file() and len(log.read_text().splitlines()) >= 2:  # the header and one episode
             break
         time.sleep(0.05)
+    workers = children(process.pid)
     os.kill(process.pid, signal.SIGKILL)
     process.wait()
+    deadline = time.monotonic() + 30
+    while time.monotonic() < deadline and any(Path(f"/proc/{w}").exists() for w in workers):
+        time.sleep(0.1)
+    assert workers and not any(Path(f"/proc/{w}").exists() for w in workers)  # no worker runs on
     assert not (killed / "summary.json").exists()
     done = len(log.read_text().splitlines()) - 1
     assert 1 <= done < 3
-    resumed = subprocess.run([*command, "--out", str(killed), "--resume"], capture_output=True, text=True)
+    resumed = subprocess.run([*command, "--out", str(killed), "--resume", "--workers", "2"], capture_output=True,
+                             text=True)
     assert resumed.returncode == 0, resumed.stderr
     assert f" {done}/3 " in resumed.stderr  # the progress bar starts at the episodes already done
     assert outcomes(json.loads((killed / "summary.json").read_text())) == \
