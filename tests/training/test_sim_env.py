@@ -2,6 +2,10 @@
 
 from __future__ import annotations
 
+import subprocess
+import sys
+from pathlib import Path
+
 import pytest
 
 from localnav_ros.decider import DeciderConfig, make_backend
@@ -76,7 +80,8 @@ def test_one_grpo_step_in_the_simulator(tiny_model, tiny_tokenizer, tmp_path):
     assert (result.adapter_dir / "adapter_config.json").is_file()
 
 
-def test_branches_scored_in_worker_processes_match_branches_scored_here():
+def check_branches_in_workers() -> None:
+    """Branches scored in two worker processes give the rewards and the forks of branches scored here."""
     from localnav_ros.harness.executors import ProcessExecutor, SerialExecutor
     from localnav_ros.training.grpo import BranchJob, score_branch
 
@@ -93,3 +98,12 @@ def test_branches_scored_in_worker_processes_match_branches_scored_here():
     # The executed fork comes back, so the episode can go on from it.
     assert there[0][1].prompt() == here[0][1].prompt() != env.prompt()
     assert there[1][1].finished() and not env.finished()
+
+
+def test_branches_scored_in_worker_processes_match_branches_scored_here():
+    # In a fresh interpreter, as `train rl --workers` runs: a forked graph holds messages of the
+    # typestore's generated classes, and tests that build another typestore rebind those names.
+    code = "from tests.training.test_sim_env import check_branches_in_workers; check_branches_in_workers()"
+    proc = subprocess.run([sys.executable, "-c", code], cwd=Path(__file__).resolve().parents[2], capture_output=True,
+                          text=True, timeout=600)
+    assert proc.returncode == 0, proc.stderr[-3000:]
