@@ -10,7 +10,9 @@ whole prompt every time. Token counts and times come from llama.cpp's own perf c
 
 from __future__ import annotations
 
+import contextlib
 import logging
+from collections.abc import Iterator
 from typing import Any
 
 from localnav_ros.decider.chat import build_messages
@@ -20,11 +22,33 @@ from localnav_ros.decider.grammar import ResponseFormat, ResponseGrammar, build_
 from localnav_ros.decider.llama_loading import load_llama
 from localnav_ros.decider.types import DecisionInput, DecisionResult, result_from_text
 
-__all__ = ["LlamaCppBackend"]
+__all__ = ["LlamaCppBackend", "models_kept_loaded"]
 
 logger = logging.getLogger(__name__)
 
 BACKEND_NAME = "llama_cpp"
+
+# Models loaded inside models_kept_loaded(), by configuration, for the rest of the process.
+_KEPT: dict[LlamaCppConfig, Any] = {}
+_keeping = False
+
+
+@contextlib.contextmanager
+def models_kept_loaded() -> Iterator[None]:
+    """Within this block a backend takes the model that an earlier one with the same configuration
+    loaded, reset, instead of loading it again; models loaded here stay loaded after it.
+
+    An evaluation worker runs one episode after another, each in a fresh graph: it loads each
+    model once, not once an episode. A reset model decides as a freshly loaded one (its KV cache
+    is empty and each decision is seeded). Only one backend may hold a model at a time, so the
+    block holds one graph.
+    """
+    global _keeping
+    previous, _keeping = _keeping, True
+    try:
+        yield
+    finally:
+        _keeping = previous
 
 
 class LlamaCppBackend:
@@ -48,7 +72,11 @@ class LlamaCppBackend:
         self._config = config
         self._sampling = sampling
         self._response = response
-        self._llm = load_llama(config)
+        self._llm = _KEPT.get(config) if _keeping else None
+        if self._llm is None:
+            self._llm = load_llama(config)
+        else:
+            self._llm.reset()
         template = self._llm.metadata.get("tokenizer.chat_template", "")
         if not template:
             self._llm.close()
@@ -56,6 +84,8 @@ class LlamaCppBackend:
                 f"model {self._llm.model_path} has no tokenizer.chat_template; "
                 "use an instruct/chat GGUF or one converted with its template"
             )
+        if _keeping:
+            _KEPT[config] = self._llm
         self._formatter = llama_cpp.llama_chat_format.Jinja2ChatFormatter(
             template=template,
             eos_token=self._token_text(self._llm.token_eos()),
@@ -89,8 +119,9 @@ class LlamaCppBackend:
         self._llm.reset()
 
     def close(self) -> None:
-        """Free the model and its context."""
-        self._llm.close()
+        """Free the model and its context (not one kept loaded by models_kept_loaded)."""
+        if _KEPT.get(self._config) is not self._llm:
+            self._llm.close()
 
     def _sampling_kwargs(self, inp: DecisionInput, grammar: ResponseGrammar) -> dict[str, Any]:
         kwargs: dict[str, Any] = {

@@ -25,6 +25,7 @@ from typing import Any
 from tqdm import tqdm
 
 from localnav_ros.bags import BagWriter, Recorder
+from localnav_ros.decider.llama_cpp_backend import models_kept_loaded
 from localnav_ros.harness.executors import Executor
 from localnav_ros.harness.runner import OUTPUT_TOPICS, RunConfig, TaskRun
 from localnav_ros.paths import staged
@@ -60,13 +61,17 @@ class Job:
 
 
 def run_job(job: Job) -> list[dict]:
-    """Run one job's task through a fresh graph; one episode entry (EpisodeMetrics.to_dict) per goal."""
-    if job.record is None:
-        return [r.to_dict() for r in TaskRun(job.home, job.task, job.config).run()]
-    job.record.parent.mkdir(parents=True, exist_ok=True)
-    with BagWriter(job.record) as writer:
-        run = TaskRun(job.home, job.task, job.config, taps=lambda runtime: Recorder(runtime, writer, OUTPUT_TOPICS))
-        return [r.to_dict() for r in run.run()]
+    """Run one job's task through a fresh graph; one episode entry (EpisodeMetrics.to_dict) per goal.
+
+    The graph is fresh, the decider's model is not: a worker loads it at its first job and keeps it.
+    """
+    with models_kept_loaded():
+        if job.record is None:
+            return [r.to_dict() for r in TaskRun(job.home, job.task, job.config).run()]
+        job.record.parent.mkdir(parents=True, exist_ok=True)
+        with BagWriter(job.record) as writer:
+            run = TaskRun(job.home, job.task, job.config, taps=lambda runtime: Recorder(runtime, writer, OUTPUT_TOPICS))
+            return [r.to_dict() for r in run.run()]
 
 
 def _header(jobs: Sequence[Job]) -> dict:

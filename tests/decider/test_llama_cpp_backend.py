@@ -15,6 +15,7 @@ from localnav_ros.decider import (
     make_backend,
 )
 from localnav_ros.decider.config import EMBEDDED_ADAPTER
+from localnav_ros.decider.llama_cpp_backend import models_kept_loaded
 from localnav_ros.decider.llama_loading import EMBEDDED_ADAPTER_PATH, adapter_path
 from localnav_ros.prompting import prompt_text
 from localnav_ros.scene_graph.types import ObjectNode, RoomNode, SceneGraph
@@ -63,6 +64,26 @@ def test_the_same_seed_from_the_same_state_gives_the_same_answer(backend, episod
     backend.reset()
     second = backend.decide(inp)
     assert first.raw_text == second.raw_text
+
+
+def test_a_kept_model_is_loaded_once_and_answers_as_a_freshly_loaded_one(episode_prompt):
+    first_input = episode_prompt("a sofa", OBJECTS, ROOMS)
+    second_input = episode_prompt("a chair", {**OBJECTS, 40: "television"}, ROOMS)
+    fresh = _backend()
+    expected = fresh.decide(second_input)
+    fresh.close()
+    with models_kept_loaded():
+        earlier = _backend()
+        earlier.decide(first_input)  # leaves its prompt in the KV cache
+        earlier.close()  # a kept model stays loaded
+        later = _backend()
+        answer = later.decide(second_input)
+    assert later._llm is earlier._llm
+    assert answer.cached_prompt_tokens == 0 and answer.prompt_tokens == expected.prompt_tokens
+    assert (answer.raw_text, answer.generated_tokens) == (expected.raw_text, expected.generated_tokens)
+    outside = _backend()
+    assert outside._llm is not earlier._llm  # outside the block every backend loads its own
+    outside.close()
 
 
 @pytest.mark.slow
