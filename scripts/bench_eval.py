@@ -121,6 +121,29 @@ def profile(decider: str, seed: int, top: int) -> list[str]:
     return [line for line in text.getvalue().splitlines() if line.strip()]
 
 
+def prompt_figures(row: dict) -> list[str]:
+    """The real-prompt figures of the embedded decider, for the BENCH line: per section order, prompt
+    tokens and those evaluated a decision with reuse, and the prompt time reuse saves; generation
+    against the bandwidth limit; two threads against one (the paper's order's sweep)."""
+    figures = []
+    for order, rows in row["settings"].items():
+        reuse, full = rows[0], rows[1]  # (1 thread, 512, reuse) and (1 thread, 512, no reuse)
+        figures += [
+            f"{order}_prompt_tokens={reuse['prompt_tokens_per_decision']:.0f}",
+            f"{order}_evaluated_tokens={reuse['evaluated_prompt_tokens_per_decision']:.0f}",
+            f"{order}_reuse_cut_pct={100 * (1 - reuse['prompt_seconds_per_decision'] / full['prompt_seconds_per_decision']):.0f}",
+        ]
+    one, two = row["settings"]["paper"][0], row["settings"]["paper"][3]  # 1 and all cores, n_batch 512, reuse
+    same = all(r["same_answers_as_first"] for rows in row["settings"].values() for r in rows)
+    return figures + [
+        f"generated_tokens_per_s={one['generated_tokens_per_s']:.0f}",
+        f"generation_limit_tokens_per_s={row['generation_limit_tokens_per_s']:.0f}",
+        f"all_cores_prompt_x={two['prompt_tokens_per_s'] / one['prompt_tokens_per_s']:.2f}",
+        f"all_cores_generation_x={two['generated_tokens_per_s'] / one['generated_tokens_per_s']:.2f}",
+        f"sweep_same_answers={int(same)}",
+    ]
+
+
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--episodes", type=int, default=10, help="val episodes per teacher measurement")
@@ -200,6 +223,8 @@ def main() -> int:
         figures.append(f"{decider}_worker_speedup={row['worker_speedup']:.2f}")
         if "speedup_vs_baseline" in row:
             figures.append(f"{decider}_speedup_vs_baseline={row['speedup_vs_baseline']:.2f}")
+        if "settings" in row:
+            figures += prompt_figures(row)
     print(f"wrote {args.results}")
     print("BENCH eval " + " ".join(figures))
     identical = not any(row["worker_differences"] or row.get("baseline_differences")

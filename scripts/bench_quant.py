@@ -1,7 +1,13 @@
 """Benchmark llama.cpp throughput of quantized GGUFs against their F16 reference, interleaved.
 
+    .venv/bin/python scripts/bench_quant.py            # the shipped SFT student: F16, IQ4_XS, Q4_K_M, built here
     .venv/bin/python scripts/bench_quant.py runs/export/model-F16.gguf runs/quant/model-F16-*.gguf
     .venv/bin/python scripts/bench_quant.py --quick    # the embedded GGUF against itself, one short round
+
+Without models it builds them as the training pipeline does, in a temporary folder: the shipped
+adapter merged into the embedded SmolLM2-135M (`train import-adapter`, `train export`: F16
+GGUF), then quantized to IQ4_XS and Q4_K_M (`train quantize`'s quantize_gguf). That fetches
+llama.cpp's converter scripts once, into the training cache (see training/converter.py).
 
 `localnav train quantize` measures each model once, one after the other, so on a machine that
 other jobs share, any model can land in a busy or a quiet minute. Here every round measures
@@ -15,10 +21,21 @@ from __future__ import annotations
 
 import argparse
 import statistics
+import tempfile
 from pathlib import Path
 
-from localnav_ros.decider.llama_loading import default_model_path
+from localnav_ros.decider.llama_loading import EMBEDDED_ADAPTER_PATH, default_model_path
+from localnav_ros.training import (
+    default_cache_dir,
+    ensure_converter,
+    export_stage,
+    import_lora_gguf,
+    quantize_gguf,
+    resolve_base,
+)
 from localnav_ros.training.quantize import measure_throughput
+
+BUILT_TYPES = ("IQ4_XS", "Q4_K_M")
 
 PROMPT = (
     "<|im_start|>user\nYou are a robot searching a home for a sofa. Scene graph: R(0) kitchen with "
@@ -29,6 +46,15 @@ PROMPT = (
 )
 
 
+def build_models(work: Path) -> list[Path]:
+    """The shipped SFT student as an F16 GGUF, then quantized to BUILT_TYPES: the F16 first."""
+    cache = default_cache_dir()
+    base = resolve_base("embedded", cache)
+    adapter = import_lora_gguf(EMBEDDED_ADAPTER_PATH, base, work / "adapter")
+    f16 = export_stage(ensure_converter(cache), base, [adapter], work / "export").model_gguf
+    return [f16] + [quantize_gguf(f16, work / f"model-{kind}.gguf", kind) for kind in BUILT_TYPES]
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("models", nargs="*", type=Path, help="GGUFs, the F16 reference first")
@@ -37,9 +63,15 @@ def main() -> None:
     parser.add_argument("--gen-tokens", type=int, default=64)
     parser.add_argument("--threads", type=int, default=1)
     args = parser.parse_args()
-    models = [default_model_path()] * 2 if args.quick else args.models
-    if len(models) < 2:
-        parser.error("give the F16 reference and at least one quantized GGUF (or --quick)")
+    if len(args.models) == 1:
+        parser.error("give the F16 reference and at least one quantized GGUF, or no models")
+    with tempfile.TemporaryDirectory() as work:
+        models = [default_model_path()] * 2 if args.quick else args.models or build_models(Path(work))
+        measure(models, args)
+
+
+def measure(models: list[Path], args: argparse.Namespace) -> None:
+    """Every model in turn, each round; medians; the first model is the reference."""
     rounds, gen_tokens = (1, 4) if args.quick else (args.rounds, args.gen_tokens)
     prompt_rates: list[list[float]] = [[] for _ in models]
     gen_rates: list[list[float]] = [[] for _ in models]
@@ -57,7 +89,9 @@ def main() -> None:
         print(f"{path.name:<40} {path.stat().st_size / 1e6:8.1f} {statistics.median(prompt_rates[i]):12.1f} "
               f"{gen:10.1f} {gen / reference:11.2f}x")
         figures.append(f"gen_ratio_{i}={gen / reference:.2f}")
-    print(f"BENCH quant rounds={rounds} reference_gen_tok_s={reference:.1f} " + " ".join(figures))
+    names = " ".join(f"model_{i}={path.stem}" for i, path in enumerate(models))
+    print(f"BENCH quant rounds={rounds} threads={args.threads} reference_gen_tok_s={reference:.1f} "
+          + " ".join(figures) + " " + names)
 
 
 if __name__ == "__main__":

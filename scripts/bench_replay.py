@@ -1,8 +1,13 @@
-"""Benchmark: replay throughput of a bag of 640x360 RGB-D frames through the in-process runtime.
+"""Benchmark: replay throughput of 640x360 RGB-D bags through the in-process runtime.
 
-Writes a ZED-like bag (bgra8 colour + 32FC1 depth at 15 Hz), then replays it into a node that
-converts every frame to numpy. Prints recorded seconds per wall second (real time = 1.0) and MB/s,
-for writing, reading and replaying, measured in this run.
+- The shipped bags (bags/), compressed as a ZED2i recording is (jpeg colour, compressedDepth png
+  depth): replayed through the image_republisher node, as `localnav replay` does, into a node
+  that converts every frame to numpy. Prints decoded RGB-D frames per second against the ZED's
+  15 Hz (their frames come every 0.6 s, so recorded seconds per wall second would flatter them).
+- A raw bag (bgra8 colour + 32FC1 depth at 15 Hz, as `ros2 bag record` of the raw topics writes
+  it), written here: recorded seconds per wall second (real time = 1.0) and MB/s, for writing,
+  reading and replaying.
+All measured in this run.
 """
 
 from __future__ import annotations
@@ -17,11 +22,14 @@ import numpy as np
 
 from localnav_ros.bags import BagWriter, read_bag, replay_bag
 from localnav_ros.msgs import depth_to_metres, header, image_to_rgb, numpy_to_image
+from localnav_ros.paths import PROJECT_ROOT
 from localnav_ros.runtime import InProcessRuntime, Node
+from nodes.image_republisher import ImageRepublisherNode
 
 RGB_TOPIC = "/zed/zed_node/rgb/color/rect/image"
 DEPTH_TOPIC = "/zed/zed_node/depth/depth_registered"
 RATE_HZ = 15.0
+SHIPPED_BAGS = ("handheld_four_targets", "quadruped_person_chair")
 
 
 class FrameConsumer(Node):
@@ -60,6 +68,18 @@ def write_bag(path: Path, seconds: float, seed: int = 0) -> int:
     return frames
 
 
+def replay_compressed(bag: Path) -> tuple[int, float]:
+    """RGB-D frames decoded and wall seconds for one replay of a compressed bag."""
+    runtime = InProcessRuntime()
+    republisher = ImageRepublisherNode(runtime)
+    consumer = FrameConsumer(runtime)
+    t0 = time.perf_counter()
+    replay_bag(bag, runtime)
+    seconds = time.perf_counter() - t0
+    assert consumer.frames > 0 and republisher.dropped == 0
+    return consumer.frames, seconds
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--seconds", type=float, default=10.0, help="recorded seconds in the bag")
@@ -82,13 +102,23 @@ def main() -> None:
         result = replay_bag(bag, runtime)
         replay_s = time.perf_counter() - t0
     assert consumer.frames == frames and count == 2 * frames and result.published == 2 * frames
-    print(f"cores: {os.cpu_count()}  frames: {frames} RGB-D pairs at 640x360, {seconds:.1f} s recorded")
+    compressed_frames, compressed_s = 0, 0.0
+    for name in SHIPPED_BAGS:
+        bag_frames, bag_s = replay_compressed(PROJECT_ROOT / "bags" / name)
+        print(f"{name} (compressed, through image_republisher): {bag_frames} RGB-D frames in {bag_s:.2f} s, "
+              f"{bag_frames / bag_s:.1f} frames/s")
+        compressed_frames, compressed_s = compressed_frames + bag_frames, compressed_s + bag_s
+    compressed_fps = compressed_frames / compressed_s
+    print(f"compressed bags: {compressed_fps:.1f} decoded RGB-D frames/s, {compressed_fps / RATE_HZ:.2f}x the ZED's "
+          f"{RATE_HZ:.0f} Hz")
+    print(f"cores: {os.cpu_count()}  raw bag: {frames} RGB-D pairs at 640x360, {seconds:.1f} s recorded")
     print(f"bag: {raw_mb:.1f} MB of pixels, {file_mb:.1f} MB on disk (zstd)")
     print(f"write:  {raw_mb / write_s:7.1f} MB/s  {seconds / write_s:6.2f} x real time")
     print(f"read:   {raw_mb / read_s:7.1f} MB/s  {seconds / read_s:6.2f} x real time")
     print(f"replay: {raw_mb / replay_s:7.1f} MB/s  {seconds / replay_s:6.2f} x real time (decode + numpy per frame)")
     print(
-        f"BENCH replay frames={frames} write_mb_s={raw_mb / write_s:.1f} read_mb_s={raw_mb / read_s:.1f} "
+        f"BENCH replay compressed_fps={compressed_fps:.1f} compressed_x_zed={compressed_fps / RATE_HZ:.2f} "
+        f"frames={frames} write_mb_s={raw_mb / write_s:.1f} read_mb_s={raw_mb / read_s:.1f} "
         f"replay_mb_s={raw_mb / replay_s:.1f} replay_x_realtime={seconds / replay_s:.2f}"
     )
 

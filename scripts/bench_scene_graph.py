@@ -1,16 +1,18 @@
 """Benchmark the scene-graph builder on a simulated home: speed per stage, memory, accuracy.
 
 Renders a scripted tour of a procedural home (rendering is not timed), then measures
-- frame integration with label fusion (frames per second at 640x360; target >= 30, twice the
-  ZED's 15 Hz), against a plain open3d TSDF integration of the same frames in the same run;
+- frame integration with label fusion (frames per second at 640x360 from the median frame time;
+  target >= 30, twice the ZED's 15 Hz), against a plain open3d TSDF integration of the same
+  frames in the same run, by the same statistic;
 - the full graph update (objects, places, rooms, frontiers; then the Spark-DSG export) on the
-  fully explored home (target >= 5 per second), against the anchor: Hydra's backend runs at about
-  2 Hz (its authors call 5 cm voxels hard to run in real time);
+  fully explored home (target >= 5 per second). Hydra does not run here, so no ratio to it is
+  measured;
 - peak resident memory (target < 1.5 GB);
 speeds both in wall time and in this process's CPU time (the 2 shared cores are often busy with
 other work, which inflates wall time but not CPU time);
 - accuracy against the home's ground truth (sim.graph_scoring.score), and frontiers at doorways from a
-  tour that leaves rooms unexplored.
+  tour that leaves rooms unexplored. The builder gets the renderer's ground-truth labels and
+  poses here, so this measures the builder alone: not the segmenter, not odometry drift.
 The last line is `BENCH scene_graph key=value ...`.
 """
 
@@ -33,13 +35,13 @@ from localnav_ros.sim.graph_scoring import TourRecord, render_tour, score, tour_
 from localnav_ros.sim.home import generate_home  # noqa: E402
 from localnav_ros.vocab import load_labelspace
 
-HYDRA_BACKEND_HZ = 2.0
 ZED_HZ = 15.0
 CAMERA = PinholeCamera(640, 360, 262.0, 262.0, 320.0, 180.0)
 
 
 def tsdf_fps(frames: list) -> float:
-    """Frames per second of open3d's VoxelBlockGrid TSDF integration (0.05 m) of the same frames."""
+    """Frames per second of open3d's VoxelBlockGrid TSDF integration (0.05 m) of the same frames,
+    from the median frame time, as the builder's figure."""
     import open3d as o3d
     import open3d.core as o3c
 
@@ -52,11 +54,13 @@ def tsdf_fps(frames: list) -> float:
     for frame in frames:
         depth = np.where(np.isfinite(frame.depth_m), frame.depth_m, 0.0).astype(np.float32)
         inputs.append((o3d.t.geometry.Image(o3c.Tensor(depth)), o3c.Tensor(np.linalg.inv(frame.T_map_optical), o3c.float64)))
-    start = time.perf_counter()
+    seconds = []
     for depth, extrinsic in inputs:
+        start = time.perf_counter()
         blocks = grid.compute_unique_block_coordinates(depth, K, extrinsic, 1.0, 5.0)
         grid.integrate(blocks, depth, K, extrinsic, 1.0, 5.0)
-    return len(inputs) / (time.perf_counter() - start)
+        seconds.append(time.perf_counter() - start)
+    return 1.0 / float(np.median(seconds))
 
 
 def build(home, room_ids: list[int], seed: int) -> tuple[SceneGraphBuilder, list, TourRecord, float, float]:
@@ -111,19 +115,17 @@ def main() -> None:
     print(f"full graph update: {update_hz:.1f} /s wall, {update_cpu_hz:.1f} /s CPU time (CPU split: {split}); "
           f"with Spark-DSG export + markers {with_export_hz:.1f} /s CPU time (export {np.median(export_s) * 1e3:.1f} ms); "
           f"target 5 /s")
-    print(f"anchor: Hydra's backend about {HYDRA_BACKEND_HZ:.0f} Hz; ours (with export, CPU time) / Hydra "
-          f"{with_export_hz / HYDRA_BACKEND_HZ:.1f}x, wall {update_hz / HYDRA_BACKEND_HZ:.1f}x")
     print(f"graph: {len(graph.objects)} objects, {len(graph.places)} places, {len(graph.rooms)} rooms, "
           f"{len(graph.frontiers)} frontiers; voxel map {builder.map.shape} = {builder.map.logodds.size / 1e6:.1f} M voxels")
     rss_mb = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
     map_mb = (builder.map.logodds.nbytes + builder.map.label.nbytes + builder.map.votes.nbytes) / 2**20
     print(f"peak resident memory {rss_mb:.0f} MB for the whole process (renderer and {len(frames)} frames included; "
           f"voxel map arrays {map_mb:.0f} MB); target < 1500 MB")
-    baseline_fps = tsdf_fps(frames[: 20 if args.quick else 60])
-    print(f"baseline open3d TSDF integration (no labels, no free space, all cores): {baseline_fps:.1f} fps wall; "
-          f"ours / baseline {integration_fps / baseline_fps:.2f} wall")
+    baseline_fps = tsdf_fps(frames)
+    print(f"baseline open3d TSDF integration of the same {len(frames)} frames (no labels, no free space, all cores): "
+          f"{baseline_fps:.1f} fps wall (median frame); ours / baseline {integration_fps / baseline_fps:.2f}")
     accuracy = score(graph, home, record.seen_object_ids)
-    print(f"accuracy (explored): {accuracy}")
+    print(f"accuracy (explored; ground-truth labels and poses): {accuracy}")
     partial, _, partial_record, _, _ = build(home, room_ids[:2], args.seed + 1)
     frontier_accuracy = score(partial.update(0), home, partial_record.seen_object_ids)
     print(f"frontiers (2 rooms explored): {frontier_accuracy.doors_with_frontier} of "
@@ -131,8 +133,7 @@ def main() -> None:
     print(
         f"BENCH scene_graph integration_fps={integration_fps:.1f} integration_cpu_fps={integration_cpu_fps:.1f} "
         f"tsdf_baseline_fps={baseline_fps:.1f} update_hz={update_hz:.2f} update_cpu_hz={update_cpu_hz:.2f} "
-        f"update_with_export_cpu_hz={with_export_hz:.2f} hydra_backend_hz={HYDRA_BACKEND_HZ:.0f} "
-        f"vs_hydra={with_export_hz / HYDRA_BACKEND_HZ:.1f} rss_mb={rss_mb:.0f} recall={accuracy.object_recall:.3f} "
+        f"update_with_export_cpu_hz={with_export_hz:.2f} rss_mb={rss_mb:.0f} frames={len(frames)} recall={accuracy.object_recall:.3f} "
         f"precision={accuracy.object_precision:.3f} centroid_err_m={accuracy.median_centroid_error_m:.3f} "
         f"rooms={accuracy.rooms_predicted}/{accuracy.rooms_true} place_room_acc={accuracy.place_room_accuracy:.3f} "
         f"doors_with_frontier={frontier_accuracy.doors_with_frontier}/{frontier_accuracy.doors_to_unexplored} "
