@@ -45,8 +45,11 @@ test: setup
 test-fast: setup
 	$(PY) -m pytest -q -m "not slow"
 
+# Every benchmark (the quick variant where the full one takes over 10 minutes) into
+# docs/bench_results.json, then the README's Status table from it.
 bench: setup
 	$(PY) scripts/bench_all.py
+	$(PY) scripts/status_table.py
 
 clean:
 	rm -rf $(VENV) build *.egg-info .pytest_cache

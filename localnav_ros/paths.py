@@ -54,17 +54,19 @@ SCHEMA_ROOT = PROJECT_ROOT / "msg_schemas"
 """The interface packages (localnav_msgs, hydra_msgs, unitree_api)."""
 
 
-def git_revision(root: Path = PROJECT_ROOT) -> str:
+def git_revision(root: Path = PROJECT_ROOT, ignore: tuple[str, ...] = ()) -> str:
     """HEAD of the checkout at root, "-dirty" appended when tracked files changed; "unknown" outside git.
 
-    Checkpoints and results record it, so a figure names the code that made it.
+    Checkpoints and results record it, so a figure names the code that made it. Changes to the
+    paths in ignore (git pathspecs, e.g. the results file a benchmark run writes) do not count.
     """
     try:
         head = subprocess.run(
             ["git", "-C", str(root), "rev-parse", "HEAD"], capture_output=True, text=True, check=True, timeout=10
         ).stdout.strip()
         dirty = subprocess.run(
-            ["git", "-C", str(root), "status", "--porcelain", "--untracked-files=no"],
+            ["git", "-C", str(root), "status", "--porcelain", "--untracked-files=no", "--", ".",
+             *(f":(exclude){path}" for path in ignore)],
             capture_output=True, text=True, check=True, timeout=10,
         ).stdout.strip()
     except (OSError, subprocess.SubprocessError):
