@@ -12,7 +12,9 @@ Fields of a record (`TraceRecord`):
     the home came from), step (int, decision index within the episode), goal (str),
     prompt_text (str), response_text (str), image_path (str, relative, "" if none),
     valid_object_ids (list[int]), valid_room_ids (list[int]),
-    outcome ("success" | "failure": the episode's result; SFT keeps only successes),
+    outcome ("success" | "failure": the episode's result; "relabelled": a state the student
+    visited, answered by the teacher (DAgger, training.dagger), whatever the episode's result;
+    SFT keeps successes and relabelled records),
     panorama_path (str, relative, "" if the prompt had no look-around panorama).
 
 prompt_text is the composer's Prompt.text unchanged: every backend sends it as the one user
@@ -55,7 +57,8 @@ logger = logging.getLogger(__name__)
 TRACES_FILE = "traces.jsonl"
 IMAGES_DIR = "images"
 REQUIRED_FIELDS = ("prompt_text", "response_text")
-OUTCOMES = ("success", "failure")
+OUTCOMES = ("success", "failure", "relabelled")
+TRAINED_OUTCOMES = ("success", "relabelled")  # what load_traces keeps by default
 
 
 @dataclass(frozen=True)
@@ -129,7 +132,8 @@ def load_traces(
         source: A trace folder (holding traces.jsonl) or a .jsonl / .json file.
         column_map: Source column name -> our field name, e.g. {"question": "prompt_text",
             "answer": "response_text", "image": "image_path", "scene": "home_id"}.
-        successful_only: Drop records of failed episodes (the paper trains on successes).
+        successful_only: Drop records of failed episodes (the paper trains on successes); relabelled
+            records stay, their answers being the teacher's.
 
     Returns:
         A Dataset with every TraceRecord field; image_path made absolute ("" stays "").
@@ -179,7 +183,7 @@ def load_traces(
 
     dataset = dataset.map(normalise, with_indices=True, remove_columns=dataset.column_names)
     if successful_only:
-        dataset = dataset.filter(lambda row: row["outcome"] == "success")
+        dataset = dataset.filter(lambda row: row["outcome"] in TRAINED_OUTCOMES)
     logger.info("loaded %d trace records from %s", len(dataset), path)
     return dataset
 

@@ -9,11 +9,15 @@ decisions of successful episodes are kept, since SFT should imitate what worked,
 manifest counts what was left out (failed episodes, invalid answers, unanswered prompts).
 Records are written episode by episode, so a run that dies late keeps what it finished.
 
+With a teacher to relabel (DAgger, training.dagger), the decider that drives is the student, and
+every prompt it got is kept, failed episodes included, answered by the scripted teacher: those
+are the states the student's own mistakes lead to, which teacher traces never reach.
+
 manifest.json (TraceManifest): backend, decider_parameters, split, seed (episode selection and
 run seed), episodes_per_home, home_seeds, episodes_requested, episodes_run,
 successful_episodes, failed_episodes, success_rate, decisions_kept, dropped (reason -> count),
-episodes (per episode: episode_id, home_id, goal, success, decisions, kept), revision,
-wall_seconds.
+episodes (per episode: episode_id, home_id, goal, success, decisions, kept), relabelled
+(answers are the teacher's), revision, wall_seconds.
 """
 
 from __future__ import annotations
@@ -33,7 +37,8 @@ from localnav_ros.paths import git_revision
 from localnav_ros.training.dataset import IMAGES_DIR, TRACES_FILE, TraceRecord, write_traces
 from localnav_ros.training.errors import TrainingError
 
-__all__ = ["MANIFEST_FILE", "Exchange", "TraceManifest", "TraceTap", "collect_traces", "episode_records"]
+__all__ = ["MANIFEST_FILE", "Exchange", "TaskTraces", "TraceJob", "TraceManifest", "TraceTap", "collect_traces",
+           "episode_records", "in_order", "relabelling_teacher", "run_trace_job"]
 
 logger = logging.getLogger(__name__)
 
@@ -111,25 +116,44 @@ def _write_png(folder: Path, relative: str, image_msg: Any) -> str:
     return relative
 
 
+def teacher_answer(teacher: Any, prompt: Any, request_id: str) -> Any:
+    """The teacher's DecisionResult for a Prompt message another decider answered."""
+    from localnav_ros.decider.types import DecisionInput
+
+    return teacher.decide(DecisionInput(
+        text=prompt.text, valid_object_ids=frozenset(int(i) for i in prompt.valid_object_ids),
+        valid_room_ids=frozenset(int(i) for i in prompt.valid_room_ids), request_id=request_id,
+    ))
+
+
 def episode_records(
     exchanges: list[Exchange], success: bool, folder: Path, home_id: str, split: str, goal: str,
-    dropped: Counter[str],
+    dropped: Counter[str], teacher: Any | None = None,
 ) -> list[TraceRecord]:
     """One episode's exchanges as records, images written under folder/images; none if it failed.
 
     A failed episode's decisions, invalid answers and prompts whose image cannot be converted
     are left out and counted in dropped; step is the decision's index within the episode
-    (gaps mark what was left out).
+    (gaps mark what was left out). With a teacher (a backend with decide()), every prompt is
+    kept, whatever the episode's result and the decider's answer, with the teacher's answer as
+    the response and "relabelled" as the outcome; a teacher answer that is not valid is dropped.
     """
     from localnav_ros.msgs import MsgError
 
-    if not success:
+    if not success and teacher is None:
         dropped["failed_episode_decision"] += len(exchanges)
         return []
     records = []
     for step, exchange in enumerate(exchanges):
         prompt, decision = exchange.prompt, exchange.decision
-        if not decision.valid:
+        response, outcome = decision.raw_text, "success"
+        if teacher is not None:
+            label = teacher_answer(teacher, prompt, str(decision.request_id))
+            if not label.valid:
+                dropped["invalid_teacher_label"] += 1
+                continue
+            response, outcome = label.raw_text, "relabelled"
+        elif not decision.valid:
             dropped["invalid_decision"] += 1
             continue
         stem = f"{IMAGES_DIR}/{exchange.episode_id}_{step:03d}"
@@ -142,10 +166,10 @@ def episode_records(
             continue
         records.append(TraceRecord(
             episode_id=exchange.episode_id, home_id=home_id, split=split, step=step, goal=goal,
-            prompt_text=prompt.text, response_text=decision.raw_text, image_path=image,
+            prompt_text=prompt.text, response_text=response, image_path=image,
             valid_object_ids=[int(i) for i in prompt.valid_object_ids],
             valid_room_ids=[int(i) for i in prompt.valid_room_ids],
-            outcome="success", panorama_path=panorama,
+            outcome=outcome, panorama_path=panorama,
         ))
     return records
 
@@ -168,8 +192,74 @@ class TraceManifest:
     decisions_kept: int = 0
     dropped: dict[str, int] = field(default_factory=dict)
     episodes: list[dict[str, Any]] = field(default_factory=list)
+    relabelled: bool = False
     revision: str = ""
     wall_seconds: float = 0.0
+
+
+@dataclass(frozen=True)
+class TraceJob:
+    """One task's episodes to run and turn into records (picklable, for an executor's workers)."""
+
+    home: Any
+    task: Any
+    config: Any
+    folder: Path
+    split: str
+    relabel: bool
+
+
+@dataclass
+class TaskTraces:
+    """What one TraceJob gave: its records (images already written), per-episode entries, drops."""
+
+    records: list[TraceRecord]
+    episodes: list[dict[str, Any]]
+    dropped: Counter[str]
+    home_seed: int
+
+
+def relabelling_teacher() -> Any:
+    """The teacher as the graph's vlm_decider runs it (config/sim.yaml's teacher section)."""
+    from localnav_ros.decider.teacher import TeacherBackend
+    from localnav_ros.harness.runner import decider_config, decider_overrides
+    from localnav_ros.paths import CONFIG_DIR
+
+    return TeacherBackend(decider_config(CONFIG_DIR / "sim.yaml", decider_overrides("teacher"))[0].teacher)
+
+
+def run_trace_job(job: TraceJob) -> TaskTraces:
+    """Run one task through a fresh graph and keep its episodes' records (in a worker process too)."""
+    from localnav_ros.decider.llama_cpp_backend import models_kept_loaded
+    from localnav_ros.harness.runner import TaskRun
+
+    teacher = relabelling_teacher() if job.relabel else None
+    tap = TraceTap()
+    with models_kept_loaded():
+        results = TaskRun(job.home, job.task, job.config, taps=tap.attach).run()
+    dropped: Counter[str] = Counter(tap.dropped)
+    dropped["unanswered_prompt"] += tap.unanswered
+    home_id = f"{job.split}-{job.task.home_seed}" + ("-2f" if job.task.two_floors else "")
+    out = TaskTraces([], [], dropped, job.task.home_seed)
+    for leg, result in zip(job.task.legs, results):
+        exchanges = [e for e in tap.exchanges if e.episode_id == leg.episode_id]
+        kept = episode_records(exchanges, result.success, job.folder, home_id, job.split, leg.goal_text, dropped,
+                               teacher)
+        out.episodes.append({"episode_id": leg.episode_id, "home_id": home_id, "goal": leg.goal_text,
+                             "success": bool(result.success), "decisions": len(exchanges), "kept": len(kept)})
+        out.records += kept
+    return out
+
+
+def in_order(results: Iterator[tuple[int, Any]]) -> Iterator[Any]:
+    """An executor's (index, result) pairs, whatever order they finish in, yielded by index."""
+    waiting: dict[int, Any] = {}
+    following = 0
+    for index, result in results:
+        waiting[index] = result
+        while following in waiting:
+            yield waiting.pop(following)
+            following += 1
 
 
 def collect_traces(
@@ -182,6 +272,8 @@ def collect_traces(
     episodes_per_home: int = 10,
     decider_parameters: Mapping[str, Any] | None = None,
     max_leg_s: float = 400.0,
+    relabel: bool = False,
+    executor: Any | None = None,
 ) -> TraceManifest:
     """Run `episodes` episodes of a split in privileged mode and write the successful ones' decisions.
 
@@ -194,11 +286,16 @@ def collect_traces(
         episodes_per_home: Episodes drawn per home (fewer gives more homes for the same count).
         decider_parameters: Further vlm_decider parameters, e.g. {"openai.base_url": ...}.
         max_leg_s: Sim seconds an episode may take before it counts as failed.
+        relabel: Keep every prompt the decider got, answered by the scripted teacher (DAgger).
+        executor: Where the tasks run (harness.executors; default this process). Records are
+            written in task order whatever order the tasks finish in, so the folder is the same
+            for any executor.
 
     Raises:
         TrainingError: for episodes < 1, or a folder that already holds traces.
     """
-    from localnav_ros.harness.runner import RunConfig, TaskRun
+    from localnav_ros.harness.executors import SerialExecutor
+    from localnav_ros.harness.runner import RunConfig
     from localnav_ros.harness.scenarios import episode_tasks
 
     if episodes < 1:
@@ -210,29 +307,23 @@ def collect_traces(
     parameters = dict(decider_parameters or {})
     config = RunConfig(platform="handheld", mode="privileged", decider={"backend": decider, **parameters},
                        max_leg_s=max_leg_s, seed=seed)
-    manifest = TraceManifest(decider, parameters, split, seed, episodes_per_home, episodes, revision=git_revision())
+    manifest = TraceManifest(decider, parameters, split, seed, episodes_per_home, episodes, relabelled=relabel,
+                             revision=git_revision())
+    jobs = [TraceJob(home, task, config, folder, split, relabel)
+            for home, task in episode_tasks(split, episodes, seed, episodes_per_home)]
     dropped: Counter[str] = Counter()
     started = time.perf_counter()
 
     def run_episodes() -> Iterator[TraceRecord]:
         # A generator written as it runs: records of finished episodes are on disk if a later one crashes.
-        for home, task in episode_tasks(split, episodes, seed, episodes_per_home):
-            tap = TraceTap()
-            results = TaskRun(home, task, config, taps=tap.attach).run()
-            dropped.update(tap.dropped)
-            dropped["unanswered_prompt"] += tap.unanswered
-            home_id = f"{split}-{task.home_seed}" + ("-2f" if task.two_floors else "")
-            for leg, result in zip(task.legs, results):
-                exchanges = [e for e in tap.exchanges if e.episode_id == leg.episode_id]
-                kept = episode_records(exchanges, result.success, folder, home_id, split, leg.goal_text, dropped)
-                manifest.episodes.append({"episode_id": leg.episode_id, "home_id": home_id, "goal": leg.goal_text,
-                                          "success": bool(result.success), "decisions": len(exchanges),
-                                          "kept": len(kept)})
-                manifest.decisions_kept += len(kept)
-                yield from kept
-            if task.home_seed not in manifest.home_seeds:
-                manifest.home_seeds.append(task.home_seed)
+        for part in in_order((executor or SerialExecutor()).map_unordered(run_trace_job, jobs)):
+            dropped.update(part.dropped)
+            manifest.episodes += part.episodes
+            manifest.decisions_kept += len(part.records)
+            if part.home_seed not in manifest.home_seeds:
+                manifest.home_seeds.append(part.home_seed)
             logger.info("%d/%d episodes, %d decisions kept", len(manifest.episodes), episodes, manifest.decisions_kept)
+            yield from part.records
 
     write_traces(run_episodes(), folder)
     manifest.episodes_run = len(manifest.episodes)

@@ -29,9 +29,10 @@ from localnav_ros.training import (
     load_traces,
     split_by_home,
     to_chat_examples,
+    write_traces,
 )
 from localnav_ros.training.agreement import record_input
-from localnav_ros.training.traces import Exchange, episode_records
+from localnav_ros.training.traces import Exchange, episode_records, in_order, relabelling_teacher
 
 SEED, EPISODES = 2, 3
 PNG_MAGIC = b"\x89PNG\r\n\x1a\n"
@@ -239,3 +240,40 @@ def test_collect_traces_refuses_no_episodes_and_a_folder_that_holds_traces(tmp_p
     (tmp_path / TRACES_FILE).write_text("")
     with pytest.raises(TrainingError, match="choose a new --out folder"):
         collect_traces("train", 1, 0, "teacher", tmp_path)
+
+
+@pytest.mark.slow
+def test_relabelling_keeps_a_failed_students_prompts_with_the_answers_the_graphs_teacher_gave(run, tmp_path):
+    _, _, answered = run
+    episode, pairs = next(iter(answered_by_episode(answered).items()))
+    # A student that answered every one of these prompts wrongly, in an episode that failed.
+    exchanges = [Exchange(prompt, decision_msg(decision.request_id, "go left", valid=False))
+                 for prompt, decision in pairs]
+    (tmp_path / "images").mkdir()
+    dropped = Counter()
+    records = episode_records(exchanges, False, tmp_path, "home", "train", "goal", dropped, relabelling_teacher())
+    assert not dropped
+    assert [r.response_text for r in records] == [decision.raw_text for _, decision in pairs]
+    assert {r.outcome for r in records} == {"relabelled"} and records[0].episode_id == episode
+    write_traces(records, tmp_path)
+    assert len(load_traces(tmp_path)) == len(records)  # SFT keeps relabelled records of a failed episode
+
+
+def test_results_that_finish_out_of_order_come_out_in_task_order():
+    finished = [(2, "c"), (0, "a"), (3, "d"), (1, "b")]
+    assert list(in_order(iter(finished))) == ["a", "b", "c", "d"]
+
+
+@pytest.mark.slow
+def test_two_workers_write_the_folder_one_process_writes(run, tmp_path):
+    from localnav_ros.harness.executors import ProcessExecutor
+
+    folder, manifest, _ = run
+    workers = ProcessExecutor(2)
+    try:
+        parallel = collect_traces("train", EPISODES, SEED, "teacher", tmp_path, episodes_per_home=1, executor=workers)
+    finally:
+        workers.close()
+    assert (tmp_path / TRACES_FILE).read_text() == (folder / TRACES_FILE).read_text()
+    assert parallel.episodes == manifest.episodes
+    assert sorted(p.name for p in (tmp_path / "images").iterdir()) == sorted(p.name for p in (folder / "images").iterdir())
