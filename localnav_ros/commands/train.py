@@ -51,6 +51,7 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
     )
     traces.add_argument("--max-leg-s", type=float, default=400.0, help="sim seconds one episode may take")
     traces.add_argument("--out", type=Path, required=True)
+    add_executor_arguments(traces, what="episodes")
 
     sft = verbs.add_parser("sft", help="LoRA SFT on a trace folder")
     sft.add_argument(
@@ -63,6 +64,18 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
     )
     sft.add_argument("--max-steps", type=int, default=None, help="override the config's max_steps")
     sft.add_argument("--out", type=Path, required=True)
+
+    dagger = verbs.add_parser("dagger", help="DAgger: the student's own states, answered by the teacher, then SFT")
+    dagger.add_argument("--traces", type=Path, nargs="+", required=True, help="the teacher's trace folders (round 0)")
+    dagger.add_argument("--adapter", default="embedded", help="the first student: 'embedded' (the shipped adapter) "
+                                                              "or an adapter GGUF for the SFT config's base")
+    dagger.add_argument("--config", type=Path, default=TRAINING_CONFIG_DIR / "dagger_cpu.yaml")
+    dagger.add_argument("--sft-config", type=Path, default=TRAINING_CONFIG_DIR / "sft_cpu.yaml")
+    dagger.add_argument("--rounds", type=int, default=None, help="override the config's rounds")
+    dagger.add_argument("--episodes", type=int, default=None, help="override the config's episodes per round")
+    dagger.add_argument("--max-steps", type=int, default=None, help="override the config's SFT steps per round")
+    dagger.add_argument("--out", type=Path, required=True)
+    add_executor_arguments(dagger, what="the student's episodes")
 
     rl = verbs.add_parser("rl", help="E-RLVR (GRPO) in forked closed-loop episodes")
     rl.add_argument(
@@ -165,10 +178,14 @@ def run_traces(args: argparse.Namespace, cache_dir: Path) -> int:
     """`train traces`."""
     from localnav_ros.training import collect_traces
 
-    manifest = collect_traces(
-        args.split, args.episodes, args.seed, args.decider, args.out, episodes_per_home=args.episodes_per_home,
-        decider_parameters=parse_decider_params(args.decider_param), max_leg_s=args.max_leg_s,
-    )
+    runner = executor(args)
+    try:
+        manifest = collect_traces(
+            args.split, args.episodes, args.seed, args.decider, args.out, episodes_per_home=args.episodes_per_home,
+            decider_parameters=parse_decider_params(args.decider_param), max_leg_s=args.max_leg_s, executor=runner,
+        )
+    finally:
+        runner.close()
     print(f"traces: {args.out}")
     print(
         f"episodes {manifest.episodes_run}  SR {manifest.success_rate:.2f}  decisions kept {manifest.decisions_kept}  "
@@ -193,6 +210,29 @@ def run_sft_verb(args: argparse.Namespace, cache_dir: Path) -> int:
         f"steps {result.steps}  train_loss {result.train_loss:.4f}  eval_loss {result.eval_loss:.4f}  "
         f"s/step {result.seconds_per_step:.2f}",
     )
+    return 0
+
+
+def run_dagger_verb(args: argparse.Namespace, cache_dir: Path) -> int:
+    """`train dagger`."""
+    import dataclasses
+
+    from localnav_ros.decider.llama_loading import EMBEDDED_ADAPTER_PATH
+    from localnav_ros.training import DaggerConfig, SftConfig, config_from_yaml, run_dagger
+
+    config = config_from_yaml(DaggerConfig, args.config)
+    overrides = {"rounds": args.rounds, "episodes": args.episodes, "max_steps": args.max_steps}
+    config = dataclasses.replace(config, **{k: v for k, v in overrides.items() if v is not None})
+    adapter = EMBEDDED_ADAPTER_PATH if args.adapter == "embedded" else Path(args.adapter)
+    runner = executor(args)
+    try:
+        rounds = run_dagger(config, config_from_yaml(SftConfig, args.sft_config), list(args.traces), adapter, args.out,
+                            cache_dir, runner)
+    finally:
+        runner.close()
+    for result in rounds:
+        print(f"round {result.round}: student SR {result.student_success_rate:.2f}, {result.records} relabelled "
+              f"records, adapter {result.adapter_gguf}")
     return 0
 
 
@@ -298,6 +338,7 @@ def run_sru_export_verb(args: argparse.Namespace, cache_dir: Path) -> int:
 VERBS = {
     "traces": run_traces,
     "sft": run_sft_verb,
+    "dagger": run_dagger_verb,
     "rl": run_rl_verb,
     "export": run_export_verb,
     "import-adapter": run_import_verb,

@@ -29,6 +29,7 @@ from localnav_ros.training.config import (
     config_to_dict,
 )
 from localnav_ros.training.converter import Converter, ensure_converter
+from localnav_ros.training.dagger import DaggerConfig, DaggerRound, run_dagger
 from localnav_ros.training.dataset import (
     TRACES_FILE,
     TraceRecord,
@@ -88,6 +89,8 @@ __all__ = [
     "CheckpointMeta",
     "Completion",
     "Converter",
+    "DaggerConfig",
+    "DaggerRound",
     "EvalConfig",
     "EvalRow",
     "ExportResult",
@@ -147,6 +150,7 @@ __all__ = [
     "repeat_by_action",
     "resolve_base",
     "row_episodes",
+    "run_dagger",
     "rl_stage",
     "run_grpo",
     "run_sft",

@@ -5,6 +5,7 @@ from pathlib import Path
 import pytest
 
 from localnav_ros.training import (
+    DaggerConfig,
     GrpoConfig,
     QuantizeConfig,
     SftConfig,
@@ -38,6 +39,11 @@ def test_rl_profiles_hold_the_paper_grpo_settings():
 
 def test_quantize_config_names_the_three_paper_types():
     assert config_from_yaml(QuantizeConfig, CONFIG_DIR / "quantize.yaml").types == ("Q8_0", "Q4_K_M", "IQ4_XS")
+
+
+def test_the_dagger_profile_runs_rounds_of_new_student_episodes():
+    config = config_from_yaml(DaggerConfig, CONFIG_DIR / "dagger_cpu.yaml")
+    assert config.rounds >= 1 and config.episodes >= 100 and config.max_steps == 0
 
 
 def test_an_unknown_key_is_an_error_naming_it_and_the_closest_valid_key():
