@@ -92,6 +92,9 @@ ROWS = (
     Row("quantized SFT student", (
         "generation against F16 ({quant[reference_gen_tok_s]} tokens/s, {quant[threads]} thread): "
         "{quant[model_1]} {quant[gen_ratio_1]}x, {quant[model_2]} {quant[gen_ratio_2]}x",
+        "on {quant_threads2[threads]} threads ({quant_threads2[reference_gen_tok_s]} tokens/s): "
+        "{quant_threads2[model_1]} {quant_threads2[gen_ratio_1]}x, {quant_threads2[model_2]} "
+        "{quant_threads2[gen_ratio_2]}x",
     )),
     Row("DDS transport", (
         "640x360 RGB-D frames between two processes: {dds[dds_latency_ms]} ms latency, {dds[dds_fps_w1]} frames/s "
