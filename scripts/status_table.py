@@ -120,7 +120,7 @@ def figure_maps(results: dict[str, dict]) -> dict[str, dict]:
 def reproduce(entry: dict) -> str:
     machine = entry["machine"]
     variant = " (quick variant)" if entry["variant"] == "quick" else ""
-    return (f"`{entry['command']}`{variant}, {entry['commit'][:10]}, {machine['cpu']} x{machine['cores']}, "
+    return (f"`{entry['command']}`{variant}, {entry['commit'][:10]}, {machine['cpu']} {machine['cores']} cores, "
             f"{entry['date']}")
 
 

@@ -53,7 +53,7 @@ def test_a_missing_figure_leaves_its_phrase_out_and_a_quick_entry_is_named():
              "machine": {"cpu": "CPU", "cores": 2}, "figures": {"fps": 50.0}}
     row = status_table.Row("renderer", ("{render[fps]} fps", "{render[fps_with_noise]} with noise"))
     assert status_table.render_row(row, {"render": entry}) == (
-        "| renderer | 50.0 fps | `x` (quick variant), 0123456789, CPU x2, 2026-12-24 |")
+        "| renderer | 50.0 fps | `x` (quick variant), 0123456789, CPU 2 cores, 2026-12-24 |")
     failed = {**entry, "exit": 1, "figures": {}}
     assert "not in docs/bench_results.json" in status_table.render_row(row, {"render": failed})
 

@@ -5,7 +5,11 @@ Text prompts are rendered with the model's own chat template and evaluated throu
 common token prefix with the previous call: an episode's prompts share their instructions
 and most of the scene graph, so only the changed tail is evaluated again. Image prompts go
 through llama.cpp's generic multimodal handler (MTMDChatHandler), which re-evaluates the
-whole prompt every time. Token counts and times come from llama.cpp's own perf counters.
+whole prompt every time: in llama-cpp-python 0.3.38 its __call__ resets the model and clears
+the KV cache before each prompt. A handler that kept the cache would save little here: the
+user turn puts the images first (chat.build_messages, as the paper's prompt does) and every
+decision brings a new set-of-marks frame, so everything after the chat template's few opening
+tokens changes anyway. Token counts and times come from llama.cpp's own perf counters.
 """
 
 from __future__ import annotations
