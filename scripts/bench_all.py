@@ -36,8 +36,9 @@ RESULTS = ROOT / "docs" / "bench_results.json"
 
 @dataclass(frozen=True)
 class Benchmark:
-    """One benchmark script: its full command, the arguments of its quick variant, and whether
-    the full one takes longer than 10 minutes on two cores (then `make bench` runs the quick one)."""
+    """One benchmark script: the arguments of its full run (the quick one adds --quick), and
+    whether the full run takes longer than 10 minutes on two cores (then `make bench` runs the
+    quick one)."""
 
     name: str
     full: tuple[str, ...] = ()
