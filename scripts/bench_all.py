@@ -29,6 +29,7 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
+from localnav_ros.harness.executors import cores  # noqa: E402
 from localnav_ros.paths import git_revision, staged  # noqa: E402
 
 RESULTS = ROOT / "docs" / "bench_results.json"
@@ -107,7 +108,7 @@ def machine() -> dict[str, object]:
             if line.startswith("model name"):
                 model = line.split(":", 1)[1].strip()
                 break
-    return {"cpu": model, "cores": os.cpu_count(), "arch": platform.machine(), "python": platform.python_version()}
+    return {"cpu": model, "cores": cores(), "arch": platform.machine(), "python": platform.python_version()}
 
 
 def parse_value(text: str) -> int | float | str:

@@ -116,16 +116,6 @@ def _write_png(folder: Path, relative: str, image_msg: Any) -> str:
     return relative
 
 
-def teacher_answer(teacher: Any, prompt: Any, request_id: str) -> Any:
-    """The teacher's DecisionResult for a Prompt message another decider answered."""
-    from localnav_ros.decider.types import DecisionInput
-
-    return teacher.decide(DecisionInput(
-        text=prompt.text, valid_object_ids=frozenset(int(i) for i in prompt.valid_object_ids),
-        valid_room_ids=frozenset(int(i) for i in prompt.valid_room_ids), request_id=request_id,
-    ))
-
-
 def episode_records(
     exchanges: list[Exchange], success: bool, folder: Path, home_id: str, split: str, goal: str,
     dropped: Counter[str], teacher: Any | None = None,
@@ -138,6 +128,7 @@ def episode_records(
     kept, whatever the episode's result and the decider's answer, with the teacher's answer as
     the response and "relabelled" as the outcome; a teacher answer that is not valid is dropped.
     """
+    from localnav_ros.adapters.prompt_io import decision_input
     from localnav_ros.msgs import MsgError
 
     if not success and teacher is None:
@@ -148,7 +139,8 @@ def episode_records(
         prompt, decision = exchange.prompt, exchange.decision
         response, outcome = decision.raw_text, "success"
         if teacher is not None:
-            label = teacher_answer(teacher, prompt, str(decision.request_id))
+            # The teacher draws its wording from its own seed and the request id, not from the input's seed.
+            label = teacher.decide(decision_input(prompt, seed=0))
             if not label.valid:
                 dropped["invalid_teacher_label"] += 1
                 continue
