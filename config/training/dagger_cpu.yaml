@@ -3,7 +3,7 @@
 # episodes, keeps every prompt it got answered by the scripted teacher, and goes on with SFT
 # (config/training/sft_cpu.yaml, from the student's adapter) on all records so far.
 rounds: 3
-episodes: 100           # student episodes a round (about 73 s each for the embedded model on one core)
+episodes: 100           # student episodes a round (the embedded model: 53 val episodes a core-hour, scripts/bench_eval.py)
 episodes_per_home: 10
 seed: 1000              # round r draws its episodes with seed + r: new episodes every round
 max_leg_s: 400.0
