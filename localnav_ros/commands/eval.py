@@ -1,4 +1,4 @@
-"""`localnav eval objectnav|ablation|decisions`: held-out evaluation.
+"""`localnav eval objectnav|ablation|decisions|compare`: held-out evaluation.
 
 ObjectNav runs the whole graph on the test split (homes never used for training) and writes the
 same summary.json as `localnav run`, plus episodes.jsonl, one line per episode as it finishes,
@@ -7,7 +7,9 @@ processes or on a Ray cluster (--ray). Ablation evaluates every configuration of
 file (config/training/ablation.yaml) on the same episodes the same way and prints the paper's
 ablation and profile tables (localnav_ros/training/ablation.py). Decisions answers held-out trace
 records offline and scores the actions against the teacher's (localnav_ros/training/agreement.py):
-seconds a decision instead of minutes an episode. The PointGoal evaluation of the SRU planner is
+seconds a decision instead of minutes an episode. Compare pairs two ObjectNav runs on the same
+episodes and prints each difference with its bootstrap interval (localnav_ros/sim/paired.py).
+The PointGoal evaluation of the SRU planner is
 `scripts/bench_planner.py`.
 """
 
@@ -35,6 +37,7 @@ from localnav_ros.harness.scenarios import episode_tasks
 from localnav_ros.paths import CONFIG_DIR
 
 ABLATION_FILE = CONFIG_DIR / "training" / "ablation.yaml"
+COMPARED = ("success", "spl", "false_stop", "queries", "checks", "generated_tokens_per_query", "runtime_s")
 
 
 def add_parser(subparsers: argparse._SubParsersAction) -> None:
@@ -74,6 +77,12 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
     decisions.add_argument("--limit", type=int, help="score N records spread evenly over the folder's episodes")
     decisions.add_argument("--out", type=Path, help="also write the report as JSON")
     decisions.set_defaults(run=run_decisions)
+    compare = tasks.add_parser("compare", help="two objectnav runs on the same episodes: B - A, paired, with intervals")
+    compare.add_argument("a", type=Path, help="the first run's --out folder (its summary.json)")
+    compare.add_argument("b", type=Path, help="the second run's --out folder")
+    compare.add_argument("--fields", nargs="+", default=list(COMPARED), help="per-episode fields to compare")
+    compare.add_argument("--out", type=Path, help="also write the differences as JSON")
+    compare.set_defaults(run=run_compare)
 
 
 def run_objectnav(args: argparse.Namespace) -> int:
@@ -150,4 +159,26 @@ def run_decisions(args: argparse.Namespace) -> int:
     if args.out:
         args.out.parent.mkdir(parents=True, exist_ok=True)
         args.out.write_text(json.dumps(dataclasses.asdict(report), indent=2) + "\n")
+    return 0
+
+
+def run_compare(args: argparse.Namespace) -> int:
+    from localnav_ros.sim.errors import SimError
+    from localnav_ros.sim.paired import paired_difference
+
+    try:
+        runs = [json.loads((folder / "summary.json").read_text())["episodes"] for folder in (args.a, args.b)]
+        rows = [paired_difference(*runs, field) for field in args.fields]
+    except (OSError, ValueError, KeyError, SimError) as exc:
+        print(f"localnav eval compare: {exc}", file=sys.stderr)
+        return 1
+    print(f"{'field':<28} {'A':>9} {'B':>9} {'B - A':>9}  95% interval        discordant (A only / B only, McNemar p)")
+    for row in rows:
+        discordant = f"{row.only_a} / {row.only_b}, p={row.mcnemar_p:.3f}" if row.only_a is not None else ""
+        print(f"{row.field:<28} {row.mean_a:9.3f} {row.mean_b:9.3f} {row.difference:+9.3f}  "
+              f"[{row.low:+.3f}, {row.high:+.3f}]   {discordant}")
+    print(f"{rows[0].episodes} episodes in both; A = {args.a}, B = {args.b}")
+    if args.out:
+        args.out.parent.mkdir(parents=True, exist_ok=True)
+        args.out.write_text(json.dumps([dataclasses.asdict(r) for r in rows], indent=2) + "\n")
     return 0
