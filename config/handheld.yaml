@@ -25,6 +25,8 @@ prompt_composer:
     image_width_px: 640
     image_height_px: 360
     tokenizer_gguf_path: smollm2           # count tokens with the embedded model's tokenizer
+    check:
+      question: "QUESTION: Is {object} {goal}? Answer yes or no."  # the target check; names {object} and {goal}
 vlm_decider:
   ros__parameters:
     backend: llama_cpp
@@ -46,3 +48,5 @@ navigator:
     goal_tolerance_m: 0.75
     approach_tolerance_m: 0.25             # navigate(): walk right up to the spot
     max_queries: 25
+    check_before_done: true                # ask the decider yes/no about the object before done() ends a task
+    max_checks: 2                          # checks (asked or refused) per task; the done() after them stands

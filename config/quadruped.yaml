@@ -22,6 +22,8 @@ prompt_composer:
   ros__parameters:
     style: normal
     tokenizer_gguf_path: smollm2
+    check:
+      question: "QUESTION: Is {object} {goal}? Answer yes or no."  # the target check; names {object} and {goal}
 vlm_decider:
   ros__parameters:
     backend: llama_cpp
@@ -36,6 +38,8 @@ navigator:
   ros__parameters:
     mode: robot
     goal_tolerance_m: 0.75                 # the SRU planner's tolerance, so both agree on arrival
+    check_before_done: true                # ask the decider yes/no about the object before done() ends a task
+    max_checks: 2                          # checks (asked or refused) per task; the done() after them stands
 sru_planner:
   ros__parameters:
     platform: quadruped

@@ -20,6 +20,8 @@ ACTIONS: tuple[str, ...] = ("navigate", "explore", "find_new_rooms", "done")
 """The paper's action space, in the spelling the Decision message carries."""
 ARGUMENT_FREE_ACTIONS: tuple[str, ...] = ("find_new_rooms", "done")
 """The actions written without an id: find_new_rooms(), done()."""
+CHECK_ANSWERS: tuple[str, ...] = ("yes", "no")
+"""The answers to a target check (is the object done() stops at the goal?), as the Decision carries them."""
 
 DEFAULT_LABELSPACE = CONFIG_DIR / "label_spaces" / "localnav_mpcat40.yaml"
 """The simulator's and the builder's label space (mpcat40 with LocalNav's object labels)."""

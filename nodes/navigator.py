@@ -162,7 +162,8 @@ class NavigatorNode(Node):
                     "localnav_msgs/msg/DecisionRequest", header=head, request_id=out.request_id,
                     task_id=out.task_id, goal_text=out.goal_text, history=list(out.history),
                     lookaround_start=ns_to_stamp(out.lookaround_start_ns),
-                    lookaround_end=ns_to_stamp(out.lookaround_end_ns)))
+                    lookaround_end=ns_to_stamp(out.lookaround_end_ns), check=out.check_object_id is not None,
+                    check_object_id=out.check_object_id or 0))
             elif isinstance(out, PointGoalOut):
                 self.goal_pub.publish(make("geometry_msgs/msg/PoseStamped", header=head, pose=self._pose(out.goal)))
             elif isinstance(out, OperatorCommandOut):

@@ -1,5 +1,7 @@
 """The prompt composer node: scene graph + camera + decision request -> localnav_msgs/Prompt.
 
+A request with `check` set gets the target check's question about its check_object_id instead.
+
 Thin: declares parameters, converts messages, and calls localnav_ros.prompting (a FrameBuffer
 pairing rgb/depth/odometry, a Composer keeping stable ids over every /localnav/dsg update).
 The optical frame's pose is odometry (odom -> camera link, the map frame of our builder) times
@@ -154,8 +156,12 @@ class PromptComposerNode(Node):
         if end_ns > 0 and not panorama_frames:
             self._drop("no_lookaround_frames", f"no frames in [{start_ns}, {end_ns}] ns")
         try:
-            prompt = self.composer.compose(graph, msg.goal_text, list(msg.history), frame=self.frames.latest(),
-                                           panorama_frames=panorama_frames)
+            if msg.check:
+                prompt = self.composer.compose_check(graph, msg.goal_text, int(msg.check_object_id),
+                                                     frame=self.frames.latest())
+            else:
+                prompt = self.composer.compose(graph, msg.goal_text, list(msg.history), frame=self.frames.latest(),
+                                               panorama_frames=panorama_frames)
         except PromptError as exc:
             self._drop("prompt_failed", exc)
             return
@@ -166,7 +172,7 @@ class PromptComposerNode(Node):
             "localnav_msgs/msg/Prompt", header=stamp, request_id=msg.request_id, task_id=msg.task_id,
             goal_text=prompt.goal, style=prompt.style.value, text=prompt.text, **images,
             valid_object_ids=np.asarray(prompt.valid_object_ids, dtype=np.uint32),
-            valid_room_ids=np.asarray(prompt.valid_room_ids, dtype=np.uint32),
+            valid_room_ids=np.asarray(prompt.valid_room_ids, dtype=np.uint32), check=bool(msg.check),
         ))
         if prompt.image is not None:
             self.marks_pub.publish(images["image"])

@@ -29,6 +29,7 @@ def decision_input(prompt: Any, seed: int) -> DecisionInput:
         seed=seed,
         image_rgb=_image_or_none(prompt.image),
         panorama_rgb=_image_or_none(prompt.panorama),
+        check=bool(prompt.check),
     )
 
 

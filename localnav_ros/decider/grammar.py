@@ -6,19 +6,23 @@ so every answer parses into an action whose id is in the prompt. The free-text p
 printable ASCII without '<' (so a closing tag cannot be faked) and bounded in characters,
 which bounds the whole answer: `max_tokens` is that bound plus the end-of-text token, and
 output is never cut mid-structure. Actions are written in the plain form `navigate(6)` /
-`explore(1)`, one of the forms the paper shows.
+`explore(1)`, one of the forms the paper shows. A target check's grammar allows `yes` or `no` only.
 """
 
 from __future__ import annotations
 
 from collections.abc import Iterable
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 from localnav_ros.decider.errors import DeciderError
 from localnav_ros.decider.gbnf import check_gbnf, worst_case_bytes
-from localnav_ros.vocab import ARGUMENT_FREE_ACTIONS
+from localnav_ros.vocab import ARGUMENT_FREE_ACTIONS, CHECK_ANSWERS
 
-__all__ = ["ResponseFormat", "ResponseGrammar", "build_grammar"]
+if TYPE_CHECKING:
+    from localnav_ros.decider.types import DecisionInput
+
+__all__ = ["ResponseFormat", "ResponseGrammar", "build_check_grammar", "build_grammar", "grammar_for"]
 
 #: Printable ASCII except '<' (0x3C): space..';' and '='..'~'.
 _TEXT_CHAR = "[ -;=-~]"
@@ -119,3 +123,16 @@ def build_grammar(
     text = "\n".join([root, *rules]) + "\n"
     checked = check_gbnf(text)
     return ResponseGrammar(text=text, max_tokens=worst_case_bytes(checked) + 1)
+
+
+def build_check_grammar() -> ResponseGrammar:
+    """The grammar of a target check's answer: yes or no."""
+    text = "root ::= " + " | ".join(f'"{answer}"' for answer in CHECK_ANSWERS) + "\n"
+    return ResponseGrammar(text=text, max_tokens=worst_case_bytes(check_gbnf(text)) + 1)
+
+
+def grammar_for(inp: DecisionInput, response: ResponseFormat) -> ResponseGrammar:
+    """The grammar an input is answered under: the check's, or the decision's from its valid ids."""
+    if inp.check:
+        return build_check_grammar()
+    return build_grammar(inp.valid_object_ids, inp.valid_room_ids, response)

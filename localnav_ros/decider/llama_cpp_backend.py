@@ -22,7 +22,7 @@ from typing import Any
 from localnav_ros.decider.chat import build_messages
 from localnav_ros.decider.config import LlamaCppConfig, SamplingConfig
 from localnav_ros.decider.errors import DeciderError
-from localnav_ros.decider.grammar import ResponseFormat, ResponseGrammar, build_grammar
+from localnav_ros.decider.grammar import ResponseFormat, ResponseGrammar, build_grammar, grammar_for
 from localnav_ros.decider.llama_loading import load_llama
 from localnav_ros.decider.types import DecisionInput, DecisionResult, result_from_text
 
@@ -147,7 +147,7 @@ class LlamaCppBackend:
         Raises:
             DeciderError: when the prompt plus the answer budget exceeds n_ctx.
         """
-        grammar = build_grammar(inp.valid_object_ids, inp.valid_room_ids, self._response)
+        grammar = grammar_for(inp, self._response)
         self._lib.llama_perf_context_reset(self._llm.ctx)
         if self._sees_images and inp.images_rgb():
             raw_text, prompt_tokens, generated_tokens = self._decide_with_images(inp, grammar)

@@ -27,7 +27,7 @@ from typing import Any
 from localnav_ros.decider.chat import build_messages
 from localnav_ros.decider.config import OpenAIConfig, SamplingConfig
 from localnav_ros.decider.errors import DeciderError
-from localnav_ros.decider.grammar import ResponseFormat, build_grammar
+from localnav_ros.decider.grammar import ResponseFormat, grammar_for
 from localnav_ros.decider.types import DecisionInput, DecisionResult, result_from_text
 
 __all__ = ["OpenAIBackend"]
@@ -94,7 +94,7 @@ class OpenAIBackend:
 
     def request_body(self, inp: DecisionInput) -> dict[str, Any]:
         """The JSON body sent for `inp`."""
-        grammar = build_grammar(inp.valid_object_ids, inp.valid_room_ids, self._response)
+        grammar = grammar_for(inp, self._response)
         body: dict[str, Any] = {
             "model": self._config.model,
             "messages": build_messages(inp, with_images=True),

@@ -6,7 +6,8 @@ strict where it matters: it accepts `navigate(6)`, `navigate(O(6))`, `navigate(O
 `navigate(appliances_O(6))`, `explore(R(1))`, `explore(1)`, `find_new_rooms()` and `done()`,
 junk around the tags, any letter case in tags and verbs, and a missing closing tag; it
 checks ids against the prompt's valid sets. It never raises: a malformed answer comes back
-as an invalid ParsedAnswer whose reason the navigator feeds back to the model.
+as an invalid ParsedAnswer whose reason the navigator feeds back to the model. A target check's
+answer (parse_check) is yes or no.
 """
 
 from __future__ import annotations
@@ -15,9 +16,9 @@ import re
 from collections.abc import Collection
 from dataclasses import dataclass
 
-from localnav_ros.vocab import ARGUMENT_FREE_ACTIONS
+from localnav_ros.vocab import ARGUMENT_FREE_ACTIONS, CHECK_ANSWERS
 
-__all__ = ["ParsedAnswer", "parse_answer"]
+__all__ = ["ParsedAnswer", "parse_answer", "parse_check"]
 
 _CALL_START = re.compile(r"\s*([A-Za-z_]+)\s*\(")
 # An optional category label ("appliances_"), an optional kind letter, the id, with or
@@ -135,3 +136,14 @@ def parse_answer(
     if reason:
         return _invalid(reason, history, reasoning)
     return ParsedAnswer(action, argument, True, "", history, reasoning)
+
+
+def parse_check(text: str) -> ParsedAnswer:
+    """A target check's answer: valid with action "yes" or "no" when exactly one of the two words
+    appears in it ("yes", "No.", "<ANSWER>yes</ANSWER>", "It is not; no"); never raises."""
+    if not isinstance(text, str):
+        return _invalid(f"answer is a {type(text).__name__}, not text", "", "")
+    said = {word for word in re.findall(r"[a-z]+", text.lower()) if word in CHECK_ANSWERS}
+    if len(said) != 1:
+        return _invalid(f"a target check is answered yes or no, got {text[:80]!r}", "", "")
+    return ParsedAnswer(said.pop(), "", True, "")

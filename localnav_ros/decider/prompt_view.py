@@ -6,7 +6,9 @@ the composer's sections: `OBJECTIVE ... closest: <goal>`, `Current Location: R(n
 `R(n)[ (label)]: label_O(id), ...` lines and `Unassigned objects: ...`, and the
 `PREVIOUS ACTIONS` lines. A colour goal's candidates carry the colour word the composer read from
 the images after their name (`table_O(12) (red)`, `table_O(15) (colour unclear)`). Every prompt
-style (normal, caveman, no-CoT) keeps these markers.
+style (normal, caveman, no-CoT) keeps these markers. A target check's question
+(prompting.check) is read by read_check: `TARGET: label_O(id) [(colour)] ...` and
+`Objects within 1.0 m of it: ...`.
 """
 
 from __future__ import annotations
@@ -21,6 +23,8 @@ _LOCATION = re.compile(r"^Current Location:\s*(?:R\((\d+)\)|.*)$", re.MULTILINE)
 _NEARBY = re.compile(r"^Objects within [\d.]+ m:\s*(.*)$", re.MULTILINE)
 _HEADER = re.compile(r"^([A-Z][A-Z ]+[A-Z])(?: \(.*\))?:")
 _OBJECT_COLOUR = re.compile(r"[A-Za-z][A-Za-z0-9_]*_O\((\d+)\) \(([^)]*)\)")
+_TARGET = re.compile(r"^TARGET:\s*([A-Za-z][A-Za-z0-9_]*)_O\((\d+)\)(?: \(([^)]*)\))?", re.MULTILINE)
+_NEAR_IT = re.compile(r"^Objects within [\d.]+ m of it:\s*(.*)$", re.MULTILINE)
 
 
 @dataclass(frozen=True)
@@ -91,4 +95,29 @@ def read_prompt(text: str) -> PromptView:
         rooms=rooms,
         history=history,
         colours={int(i): colour.strip() for i, colour in _OBJECT_COLOUR.findall(text)},
+    )
+
+
+@dataclass(frozen=True)
+class CheckView:
+    """The facts a target check's question states: the goal, the object, its colour, its neighbours."""
+
+    goal: str
+    object_id: int | None
+    label: str
+    colour: str | None
+    near_labels: tuple[str, ...]
+
+
+def read_check(text: str) -> CheckView:
+    """The CheckView of a target check's question; missing lines read as empty."""
+    goal_match = _GOAL.search(text)
+    target = _TARGET.search(text)
+    near = _NEAR_IT.search(text)
+    return CheckView(
+        goal=goal_match.group(1) if goal_match else "",
+        object_id=int(target.group(2)) if target else None,
+        label=target.group(1) if target else "",
+        colour=target.group(3).strip() if target and target.group(3) else None,
+        near_labels=tuple(label for label, _ in _OBJECT.findall(near.group(1))) if near else (),
     )

@@ -9,6 +9,8 @@ and find_new_rooms() extends the graph when no known room is promising. Goals wi
 Goals with a colour ("a blue table") use the colour words the prompt gives candidates: one seen
 in another colour is ruled out, one seen in the goal's colour goes first, and one whose colour is
 unclear or unseen stays possible and is checked on arrival, when it fills the view.
+A target check (is the object done() stops at the goal?) is answered by the same rules: its
+label is the goal's, the goal's context is next to it, and it is not seen in another colour.
 The answer is written in the paper's response format with varied, grounded wording; by config
 the wording is fixed and the reasoning opens with the goal's listed objects and the last action
 (TeacherConfig).
@@ -22,7 +24,7 @@ from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
 from localnav_ros.decider.config import TeacherConfig
-from localnav_ros.decider.prompt_view import PromptView, read_prompt
+from localnav_ros.decider.prompt_view import PromptView, read_check, read_prompt
 from localnav_ros.decider.types import DecisionInput, DecisionResult, result_from_text, seed_for_request
 from localnav_ros.prompting import goal_colour
 from localnav_ros.vocab import NAMED_COLOURS_RGB
@@ -186,6 +188,8 @@ class TeacherBackend:
         self._labels = set(labels) if labels is not None else set(load_labelspace().names.values())
 
     def decide(self, inp: DecisionInput) -> DecisionResult:
+        if inp.check:
+            return self._check(inp)
         rng = random.Random(seed_for_request(self._config.seed, inp.request_id or inp.text[-64:]))
         pick = rng.choice if self._config.varied_wording else _first
         view = read_prompt(inp.text)
@@ -197,6 +201,13 @@ class TeacherBackend:
         reasoning = " ".join([*openers, reasoning])
         text = f"<HISTORY>{history}</HISTORY>\n<REASONING>{reasoning}</REASONING>\n<ACTION>{action}</ACTION>"
         return result_from_text(text, inp, self.name, generated_tokens=len(text.split()))
+
+    def _check(self, inp: DecisionInput) -> DecisionResult:
+        view = read_check(inp.text)
+        goal = parse_goal(view.goal, self._labels | {view.label})
+        fits = (view.label == goal.target and all(c in view.near_labels for c in goal.context)
+                and (goal.colour is None or view.colour == goal.colour or view.colour not in NAMED_COLOURS_RGB))
+        return result_from_text("yes" if fits else "no", inp, self.name, generated_tokens=1)
 
     def _choose(self, view: PromptView, goal: GoalSpec, inp: DecisionInput, pick: _Pick) -> tuple[str, str, str]:
         past = _read_history(view.history)

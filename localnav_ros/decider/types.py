@@ -12,7 +12,7 @@ from typing import Protocol, runtime_checkable
 
 import numpy as np
 
-from localnav_ros.decider.parser import parse_answer
+from localnav_ros.decider.parser import parse_answer, parse_check
 
 __all__ = [
     "Backend",
@@ -34,6 +34,7 @@ class DecisionInput:
         seed: Sampling seed for this request (same input and seed give the same answer).
         image_rgb: The set-of-marks frame, HxWx3 uint8 RGB, or None.
         panorama_rgb: The look-around panorama, HxWx3 uint8 RGB, or None.
+        check: A target check's question (answered yes or no), not a decision.
     """
 
     text: str
@@ -43,6 +44,7 @@ class DecisionInput:
     seed: int = 0
     image_rgb: np.ndarray | None = None
     panorama_rgb: np.ndarray | None = None
+    check: bool = False
 
     def images_rgb(self) -> list[np.ndarray]:
         """The images present, set-of-marks frame first."""
@@ -55,7 +57,7 @@ class DecisionResult:
 
     Attributes:
         raw_text: The model's answer exactly as generated.
-        action: One of ACTIONS, or "" when the answer is invalid.
+        action: One of ACTIONS (CHECK_ANSWERS for a check), or "" when the answer is invalid.
         argument: The object id (navigate) or room id (explore) as text, "" otherwise.
         valid: Whether the answer parsed into an allowed action.
         invalid_reason: Why it did not, "" when valid.
@@ -115,7 +117,7 @@ def result_from_text(
 
     Every backend ends here, so an answer means the same whichever backend produced it.
     """
-    parsed = parse_answer(raw_text, inp.valid_object_ids, inp.valid_room_ids)
+    parsed = parse_check(raw_text) if inp.check else parse_answer(raw_text, inp.valid_object_ids, inp.valid_room_ids)
     return DecisionResult(
         raw_text=raw_text,
         action=parsed.action,

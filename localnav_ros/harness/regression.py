@@ -27,7 +27,7 @@ from localnav_ros.geometry import quat_to_matrix, yaw_of
 from localnav_ros.msgs import msg_type
 from localnav_ros.paths import staged
 from localnav_ros.scene_graph import from_dsg_bytes
-from localnav_ros.vocab import ACTIONS
+from localnav_ros.vocab import ACTIONS, CHECK_ANSWERS
 
 __all__ = [
     "FORMAT",
@@ -378,7 +378,7 @@ def portable_differences(expected: Outputs, actual: Outputs) -> list[str]:
     said anything) are identical."""
     differences = [f"decision {d['request_id']} at {d['t_s']} s is not an allowed action: "
                    f"{d['invalid_reason'] or repr(d['action'])}"
-                   for d in actual["decisions"] if not d["valid"] or d["action"] not in ACTIONS]
+                   for d in actual["decisions"] if not d["valid"] or d["action"] not in ACTIONS + CHECK_ANSWERS]
     if not actual["decisions"]:
         differences.append("the graph made no decision")
     first_s = min((d["t_s"] for d in expected["decisions"]), default=math.inf)

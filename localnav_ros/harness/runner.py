@@ -24,6 +24,7 @@ from localnav_ros.decider.config import EMBEDDED_ADAPTER, DeciderConfig
 from localnav_ros.decider.errors import DeciderError
 from localnav_ros.grid import GridError
 from localnav_ros.msgs import make
+from localnav_ros.navigator.types import is_check_request
 from localnav_ros.paths import CONFIG_DIR, staged
 from localnav_ros.runtime import InProcessRuntime
 from localnav_ros.runtime.parameters import declare_config, load_parameter_file, parameters_for
@@ -86,6 +87,7 @@ class _Leg:
     prompt_seconds: list[float] = field(default_factory=list)
     generation_seconds: list[float] = field(default_factory=list)
     navigated: list[int] = field(default_factory=list)
+    checks: int = 0
     result: EpisodeMetrics | None = None
 
 
@@ -139,6 +141,9 @@ class TaskRun:
         leg = self._leg(msg.request_id.rsplit("-", 1)[0])
         if leg is None:
             return
+        if is_check_request(msg.request_id):  # a target check is not one of the paper's queries
+            leg.checks += 1
+            return
         leg.prompt_tokens.append(int(msg.prompt_tokens))
         leg.generated_tokens.append(int(msg.generated_tokens))
         leg.prompt_seconds.append(float(msg.prompt_seconds))
@@ -165,7 +170,8 @@ class TaskRun:
             query_prompt_tokens=leg.prompt_tokens, query_generated_tokens=leg.generated_tokens,
             query_prompt_seconds=leg.prompt_seconds,
             query_generation_seconds=leg.generation_seconds, navigated_object_ids=leg.navigated,
-            collisions=self.sim.collisions - leg.start_collisions, runtime_s=now - self._wall_mark,
+            collisions=self.sim.collisions - leg.start_collisions, runtime_s=now - self._wall_mark, checks=leg.checks,
+            false_stop=claimed and not success,
         )
         self._wall_mark = now
         self.results.append(leg.result)
@@ -289,6 +295,7 @@ def summary_table(content: dict, written: Sequence[Path]) -> str:
     at_goal = f" ({left_out} more started inside the success zone, not scored)" if left_out else ""
     lines.append(f"SR {agg['success']:.2f}  SPL {agg['spl']:.2f}  queries {agg['queries']:.1f}  repeats {agg['repeats']:.2f}  "
                  f"tokens/query {agg['tokens_per_query']:.1f} ({agg['generated_tokens_per_query']:.1f} generated)  "
-                 f"decision {agg['decision_seconds']:.2f} s  "
+                 f"decision {agg['decision_seconds']:.2f} s  checks {agg.get('checks', 0.0):.1f}  "
+                 f"done() away from the goal {agg.get('false_stop', 0.0):.0%}  "
                  f"over {int(agg['episodes'])} goals{at_goal}; wrote {' and '.join(str(p) for p in written)}")
     return "\n".join(lines)

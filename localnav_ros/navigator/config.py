@@ -56,6 +56,11 @@ class NavigatorConfig:
         history_length: outcome lines sent with each decision request, newest last.
         odom_jump_m: odometry steps longer than this are jumps (relocalisation, VIO reset): not travel,
             and the running action's goals move with the frame.
+        check_before_done: before done() ends a task, ask the decider one yes/no question about the
+            object navigate() reached last ("is chair_O(15) a chair with a person on it?"); a "no",
+            or a done() with no object reached since the last move, goes into the history and the
+            search goes on. Half the failures of ObjectNav systems are stops at the wrong object.
+        max_checks: target checks (asked or refused) per task; the done() after the last one stands.
     """
 
     mode: NavigatorMode = NavigatorMode.ROBOT
@@ -76,6 +81,8 @@ class NavigatorConfig:
     max_queries: int = 25
     history_length: int = 10
     odom_jump_m: float = 2.0
+    check_before_done: bool = True
+    max_checks: int = 2
 
     def __post_init__(self) -> None:
         """Reject values the state machine cannot work with, naming the field and the fix."""
@@ -94,7 +101,8 @@ class NavigatorConfig:
                 f"fallback_standoff_m={self.fallback_standoff_m} must be below success_distance_m="
                 f"{self.success_distance_m}, or the fallback goal misses the object"
             )
-        minimums = {"lookaround_steps": 1, "max_frontier_goals": 1, "max_invalid_retries": 0, "max_queries": 1, "history_length": 0}
+        minimums = {"lookaround_steps": 1, "max_frontier_goals": 1, "max_invalid_retries": 0, "max_queries": 1,
+                    "history_length": 0, "max_checks": 0}
         for name, minimum in minimums.items():
             value = getattr(self, name)
             if not isinstance(value, int) or isinstance(value, bool) or value < minimum:

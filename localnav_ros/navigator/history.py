@@ -23,6 +23,7 @@ class Outcome(str, Enum):
     NEW_ROOM = "new room found"
     NO_NEW_ROOM = "no new room found"
     INVALID = "invalid"
+    REJECTED = "rejected"
 
 
 @dataclass(frozen=True)

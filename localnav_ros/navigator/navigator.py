@@ -10,6 +10,8 @@ decider (DecisionRequest with the last outcome lines), turn its answer into poin
 (navigate, explore + look-around, find_new_rooms over frontiers) or end the task (done), judge
 arrival from odometry, and report each outcome back in the next request. Invalid or impossible
 answers are re-asked a bounded number of times, then a safe fallback acts without the decider.
+Before done() ends a task, a target check (check_before_done) asks the decider whether the object
+navigate() reached last is the goal; a "no" goes into the history and the search goes on.
 """
 
 from __future__ import annotations
@@ -33,6 +35,7 @@ from localnav_ros.navigator.types import (
     PointGoalOut,
     StatusOut,
     TaskResult,
+    check_request_id,
 )
 from localnav_ros.scene_graph.types import SceneGraph, Vec3
 from localnav_ros.vocab import ACTIONS, NavState, OperatorCommand, PlannerState
@@ -58,6 +61,9 @@ class _Task:
     lookaround_ns: tuple[int, int] | None = None
     request_id: str = ""
     request_ns: int = 0
+    checks: int = 0
+    at_object: int | None = None
+    checking: int | None = None
 
 
 class Navigator:
@@ -158,7 +164,10 @@ class Navigator:
             logger.info("ignored decision %r: the pending request is %r", decision.request_id,
                         task.request_id if task and self._state == NavState.DECIDING else None)
             return out
-        self._execute(decision, now_ns, out)
+        if task.checking is not None:
+            self._checked(decision, now_ns, out)
+        else:
+            self._execute(decision, now_ns, out)
         return self._with_status(out, now_ns)
 
     def tick(self, now_ns: int) -> list[NavigatorOutput]:
@@ -166,7 +175,9 @@ class Navigator:
         out: list[NavigatorOutput] = []
         task, action = self._task, self._action
         if task is not None and self._state == NavState.DECIDING:
-            if now_ns - task.request_ns > self.config.decision_timeout_s * _NS:
+            if now_ns - task.request_ns > self.config.decision_timeout_s * _NS and task.checking is not None:
+                self._checked(DecisionIn(task.request_id, "", "", False, "decider timed out"), now_ns, out)
+            elif now_ns - task.request_ns > self.config.decision_timeout_s * _NS:
                 self._invalid("", "", "decider timed out", now_ns, out)
         elif action is not None:
             self._check_progress(now_ns, out)
@@ -215,8 +226,7 @@ class Navigator:
             self._invalid(action_name, decision.argument, decision.invalid_reason or "unparsable answer", now_ns, out)
             return
         if action_name == "done":
-            task.history.append(HistoryEntry("done", "", Outcome.REACHED))
-            self._end_task(True, "done", now_ns, out)
+            self._done(now_ns, out)
             return
         if action_name not in ACTIONS:
             self._invalid("", "", f"unknown action {decision.action!r}", now_ns, out)
@@ -235,6 +245,45 @@ class Navigator:
         if action_name == "navigate" and target in task.visited_objects:
             task.repeats += 1
         self._begin(planned, now_ns, out)
+
+    def _done(self, now_ns: int, out: list[NavigatorOutput]) -> None:
+        """done(): end the task, or first check its object (see NavigatorConfig.check_before_done)."""
+        task = self._task
+        assert task is not None
+        if not self.config.check_before_done or task.checks >= self.config.max_checks:
+            task.history.append(HistoryEntry("done", "", Outcome.REACHED))
+            self._end_task(True, "done", now_ns, out)
+            return
+        task.checks += 1
+        if task.at_object is None:
+            task.history.append(HistoryEntry("done", "", Outcome.REJECTED, "no object reached; navigate() to it first"))
+            logger.info("task %s: done() refused, no object reached since the last move", task.task_id)
+            self._request(now_ns, out)
+            return
+        task.checking = task.at_object
+        task.request_id, task.request_ns = check_request_id(task.task_id, task.checks), now_ns
+        self._state = NavState.DECIDING
+        out.append(DecisionRequestOut(now_ns, task.request_id, task.task_id, task.goal_text,
+                                      recent_lines(task.history, self.config.history_length),
+                                      check_object_id=task.checking))
+
+    def _checked(self, decision: DecisionIn, now_ns: int, out: list[NavigatorOutput]) -> None:
+        """The target check's answer: "no" goes on searching; "yes", or no usable answer, ends the task."""
+        task = self._task
+        assert task is not None and task.checking is not None
+        object_id, task.checking = task.checking, None
+        answer = decision.action.strip().lower() if decision.valid else ""
+        if answer == "no":
+            task.at_object = None
+            task.history.append(HistoryEntry("done", "", Outcome.REJECTED, f"O({object_id}) is not the goal"))
+            logger.info("task %s: target check: O(%d) is not the goal", task.task_id, object_id)
+            self._request(now_ns, out)
+            return
+        if answer != "yes":
+            logger.warning("task %s: target check of O(%d) got no yes or no (%s); done() stands", task.task_id,
+                           object_id, decision.invalid_reason or repr(decision.action))
+        task.history.append(HistoryEntry("done", "", Outcome.REACHED))
+        self._end_task(True, "done", now_ns, out)
 
     def _invalid(self, action: str, argument: str, reason: str, now_ns: int, out: list[NavigatorOutput]) -> None:
         task = self._task
@@ -262,6 +311,7 @@ class Navigator:
         assert task is not None
         task.invalid_streak = 0
         task.lookaround_ns = None
+        task.at_object = None
         self._action = action
         self._send_goal(action.goal, OperatorCommand.WALK_TO, action.walk_text, now_ns, out)
         self._state = NavState.MOVING
@@ -272,7 +322,7 @@ class Navigator:
         distance_m = self._distance_m - task.start_distance_m
         lines = tuple(h.line() if isinstance(h, HistoryEntry) else h for h in task.history)
         self.results.append(TaskResult(task.task_id, task.goal_text, succeeded, reason, task.queries, task.repeats,
-                                       distance_m, task.start_ns, now_ns, lines))
+                                       distance_m, task.start_ns, now_ns, lines, task.checks))
         logger.info("task %s %s (%s) after %d queries, %.1f m", task.task_id,
                     "ended" if succeeded else "failed", reason, task.queries, distance_m)
         self._action = None
@@ -329,6 +379,7 @@ class Navigator:
         assert entry is not None
         if entry.outcome is Outcome.REACHED and action.name == "navigate":
             task.visited_objects.add(action.target)
+            task.at_object = action.target
             if self.config.mode is NavigatorMode.HANDHELD:
                 out.append(OperatorCommandOut(now_ns, OperatorCommand.TURN_TO, action.goal, action.face_text))
         if action.lookaround_ns is not None:

@@ -27,7 +27,8 @@ class DecisionIn:
 
 @dataclass(frozen=True)
 class DecisionRequestOut:
-    """Ask for the next action; lookaround_*_ns are 0 unless the last action ended in a look-around."""
+    """Ask for the next action; lookaround_*_ns are 0 unless the last action ended in a look-around.
+    With check_object_id set it is a target check instead: is that object the goal (yes or no)?"""
 
     stamp_ns: int
     request_id: str
@@ -36,6 +37,17 @@ class DecisionRequestOut:
     history: tuple[str, ...]
     lookaround_start_ns: int = 0
     lookaround_end_ns: int = 0
+    check_object_id: int | None = None
+
+
+def check_request_id(task_id: str, n: int) -> str:
+    """The request id of a task's n-th target check; decision requests are "<task_id>-<n>"."""
+    return f"{task_id}-check{n}"
+
+
+def is_check_request(request_id: str) -> bool:
+    """Whether a request id names a target check (see check_request_id)."""
+    return request_id.rsplit("-", 1)[-1].startswith("check")
 
 
 @dataclass(frozen=True)
@@ -83,6 +95,7 @@ class TaskResult:
     start_ns: int
     end_ns: int
     history: tuple[str, ...]
+    checks: int = 0
 
 
 NavigatorOutput = DecisionRequestOut | PointGoalOut | OperatorCommandOut | StatusOut

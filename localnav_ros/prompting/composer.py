@@ -2,8 +2,9 @@
 
 It owns the state of prompting, the StableIds mapper and the colour votes of a colour goal's
 candidates, so a caller feeds it every graph update in order (update_graph) and asks for a prompt
-when a decision is due (compose). Everything else is a pure function of the inputs: the same
-inputs in the same order give byte-identical text and images.
+when a decision is due (compose), or a target check's question (compose_check). Everything else
+is a pure function of the inputs: the same inputs in the same order give byte-identical text and
+images.
 """
 
 from __future__ import annotations
@@ -16,6 +17,7 @@ from dataclasses import dataclass, field, replace
 import numpy as np
 
 from localnav_ros.navigator.history import HistoryEntry
+from localnav_ros.prompting.check import CheckConfig, check_text, crop_around
 from localnav_ros.prompting.colours import ColourConfig, goal_colour, name_from_counts, object_votes
 from localnav_ros.prompting.marks import CameraFrame, Mark, MarksConfig, set_of_marks
 from localnav_ros.prompting.panorama import PanoramaConfig, stitch_panorama
@@ -38,6 +40,7 @@ class ComposerConfig:
         panorama: number and size of the look-around views.
         stable_ids: matching tolerances for stable ids.
         colours: how the colour words of a colour goal's candidates are named.
+        check: the target check's question and image.
         image_width_px: width of the marked camera image.
         image_height_px: height of the marked camera image.
         locate_radius_m: when the graph names no current room (Hydra's do not), the agent is in
@@ -49,6 +52,7 @@ class ComposerConfig:
     panorama: PanoramaConfig = field(default_factory=PanoramaConfig)
     stable_ids: StableIdsConfig = field(default_factory=StableIdsConfig)
     colours: ColourConfig = field(default_factory=ColourConfig)
+    check: CheckConfig = field(default_factory=CheckConfig)
     image_width_px: int = 640
     image_height_px: int = 360
     locate_radius_m: float = 1.5
@@ -84,6 +88,7 @@ class ComposedPrompt:
         object_positions_m: map-frame position of each valid object, by stable id.
         room_positions_m: map-frame position of each valid room, by stable id.
         source_ids: the update's source-to-stable id maps, to resolve an answer in the source graph.
+        check_object_id: the object a target check asks about (compose_check); None for a decision.
     """
 
     text: str
@@ -100,6 +105,7 @@ class ComposedPrompt:
     object_positions_m: dict[int, Vec3]
     room_positions_m: dict[int, Vec3]
     source_ids: IdMapping
+    check_object_id: int | None = None
 
 
 class Composer:
@@ -202,4 +208,28 @@ class Composer:
             object_positions_m={i: stable.objects[i].position_m for i in text.listed_object_ids},
             room_positions_m={i: stable.rooms[i].position_m for i in text.room_ids},
             source_ids=mapping,
+        )
+
+    def compose_check(
+        self, graph: SceneGraph, goal: str, object_id: int, frame: CameraFrame | None = None
+    ) -> ComposedPrompt:
+        """The target check's question about object_id (a stable id) on the latest graph (source ids),
+        with the set-of-marks crop around that object when the frame shows it, else the frame itself."""
+        cfg = self.config
+        stable, mapping = self.update_graph(graph)
+        image, marks = None, ()
+        if frame is not None:
+            only = replace(stable, objects={i: o for i, o in stable.objects.items() if i == object_id})
+            image, marks = set_of_marks(only, frame, cfg.image_width_px, cfg.image_height_px, cfg.marks)
+            if marks:
+                image = crop_around(image, marks[0], cfg.check.crop_px)
+        # The votes of the frames composed so far: this frame was counted by the decision just before.
+        colour = self.candidate_colours(stable, goal, ()).get(object_id)
+        text = check_text(stable, object_id, goal, cfg.check, colour)
+        valid = (object_id,) if object_id in stable.objects else ()
+        return ComposedPrompt(
+            text=text, style=cfg.text.style, goal=" ".join(goal.split()), image=image, panorama=None,
+            valid_object_ids=valid, valid_room_ids=(), token_count=self.counter(text), omitted_objects=0,
+            marks=tuple(marks), panorama_marks=(), object_positions_m={i: stable.objects[i].position_m for i in valid},
+            room_positions_m={}, source_ids=mapping, check_object_id=object_id,
         )

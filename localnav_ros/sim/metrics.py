@@ -1,5 +1,10 @@
 """ObjectNav metrics per episode and aggregated: SR, SPL, queries, repeats, tokens, latency, path, collisions.
 
+Queries, tokens and latency are the paper's: those of the action decisions. A target check
+before done() is a VLM call too; the episode counts them in `checks` (its time is in runtime_s).
+`false_stop` marks an episode the navigator ended with done() away from any goal object (its
+mean is the share of such stops, the failure a target check is there to prevent).
+
 SPL follows Anderson et al. 2018, "On Evaluation of Embodied Navigation Agents": for an episode
 with success S, shortest-path length l and the agent's path length p, SPL = S * l / max(p, l);
 the aggregate is the mean over episodes. An episode that starts inside the success zone (a leg of
@@ -22,7 +27,7 @@ AT_GOAL_M = 0.1
 
 AGGREGATED = (
     "success", "spl", "queries", "repeats", "tokens_per_query", "generated_tokens_per_query", "decision_seconds",
-    "path_length_m", "collisions", "runtime_s",
+    "path_length_m", "collisions", "runtime_s", "checks", "false_stop",
 )
 
 
@@ -73,6 +78,8 @@ class EpisodeMetrics:
     generation_seconds: float
     runtime_s: float
     started_at_goal: bool = False
+    checks: int = 0
+    false_stop: bool = False
 
     def to_dict(self) -> dict:
         """A JSON-ready dict."""
@@ -93,6 +100,8 @@ def episode_metrics(
     navigated_object_ids: Sequence[int] = (),
     collisions: int = 0,
     runtime_s: float = 0.0,
+    checks: int = 0,
+    false_stop: bool = False,
 ) -> EpisodeMetrics:
     """Metrics of one episode from its raw record: one entry of the prompt and generated token
     counts and of query_prompt_seconds and query_generation_seconds per VLM query, the objects
@@ -127,6 +136,8 @@ def episode_metrics(
         generation_seconds=float(np.sum(query_generation_seconds)),
         runtime_s=float(runtime_s),
         started_at_goal=bool(geodesic_m < AT_GOAL_M),
+        checks=int(checks),
+        false_stop=bool(false_stop),
     )
 
 

@@ -102,10 +102,11 @@ def _read_rgb(path: str) -> np.ndarray | None:
 def record_input(row: Mapping[str, Any], base_seed: int) -> DecisionInput:
     """The DecisionInput the decider node built for this record (image paths absolute, as load_traces gives).
 
-    The navigator numbers a task's requests from 1 ("<task_id>-<n>") and a record's step is its
-    decision's 0-based index, so the request id, and with it the sampling seed, is the node's.
+    The record keeps the request id, and with it the sampling seed is the node's; traces made
+    before it was kept had no target checks, so there the decision's 0-based step gives it (the
+    navigator numbers a task's requests "<task_id>-<n>" from 1).
     """
-    request_id = f"{row['episode_id']}-{row['step'] + 1}"
+    request_id = row.get("request_id") or f"{row['episode_id']}-{row['step'] + 1}"
     return DecisionInput(
         text=row["prompt_text"],
         valid_object_ids=frozenset(int(i) for i in row["valid_object_ids"]),
@@ -114,11 +115,13 @@ def record_input(row: Mapping[str, Any], base_seed: int) -> DecisionInput:
         seed=seed_for_request(base_seed, request_id),
         image_rgb=_read_rgb(row["image_path"]),
         panorama_rgb=_read_rgb(row["panorama_path"]),
+        check=bool(row.get("check", False)),
     )
 
 
 def decision_agreement(rows: Iterable[Mapping[str, Any]], backend: Backend, base_seed: int = 0) -> AgreementReport:
-    """Answer every record with backend and compare with the teacher's answer in response_text.
+    """Answer every decision record with backend and compare with the teacher's answer in response_text
+    (target checks are not decisions and are left out).
 
     Raises:
         TrainingError: for no records, or a record whose teacher answer does not parse (such a
@@ -132,6 +135,8 @@ def decision_agreement(rows: Iterable[Mapping[str, Any]], backend: Backend, base
     tokens = 0
     seconds = 0.0
     for row in rows:
+        if row.get("check"):
+            continue
         inp = record_input(row, base_seed)
         label = parse_answer(row["response_text"], inp.valid_object_ids, inp.valid_room_ids)
         if not label.valid:

@@ -15,7 +15,9 @@ Fields of a record (`TraceRecord`):
     outcome ("success" | "failure": the episode's result; "relabelled": a state the student
     visited, answered by the teacher (DAgger, training.dagger), whatever the episode's result;
     SFT keeps successes and relabelled records),
-    panorama_path (str, relative, "" if the prompt had no look-around panorama).
+    panorama_path (str, relative, "" if the prompt had no look-around panorama),
+    check (bool: a target check's question, answered yes or no, not a decision),
+    request_id (str: the navigator's id of the request, "" in traces made before it was kept).
 
 prompt_text is the composer's Prompt.text unchanged: every backend sends it as the one user
 turn (decider.chat.build_messages), so SFT formats it with the model's own chat template
@@ -77,6 +79,8 @@ class TraceRecord:
     valid_room_ids: list[int] = field(default_factory=list)
     outcome: str = "success"
     panorama_path: str = ""
+    check: bool = False
+    request_id: str = ""
 
 
 DEFAULTS: dict[str, Any] = {
@@ -90,6 +94,8 @@ DEFAULTS: dict[str, Any] = {
     "valid_room_ids": [],
     "outcome": "success",
     "panorama_path": "",
+    "check": False,
+    "request_id": "",
 }
 
 

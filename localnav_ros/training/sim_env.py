@@ -3,7 +3,9 @@
 The whole graph runs in-process as in `localnav run` (simulator, scene-graph builder, prompt
 composer, navigator), except the VLM decider: this environment plays its part. It spins the
 graph until the composer publishes a prompt, hands the prompt to GRPO, and answers it with
-the completion it is given, parsed exactly as the decider node parses a model's answer. A
+the completion it is given, parsed exactly as the decider node parses a model's answer. The
+navigator's target check before done() is off here: E-RLVR trains the paper's action decisions,
+and done() ends the episode, as the rewards (training.rewards) expect. A
 fork is a deep copy of the whole graph (the home and the read-only ray-casters are shared),
 so a branch's actions never reach its siblings. What an action did is read from the
 simulator's ground truth after the graph has run up to the next prompt:
@@ -65,7 +67,8 @@ class SimEpisodeEnv:
         if len(task.legs) != 1:
             raise TrainingError(f"task {task.task_id} has {len(task.legs)} goals; the environment runs one")
         self.home, self.episode = home, task.legs[0]
-        self.run = TaskRun(home, task, dataclasses.replace(config, external_decider=True))
+        navigator = {"check_before_done": False, **config.navigator}
+        self.run = TaskRun(home, task, dataclasses.replace(config, external_decider=True, navigator=navigator))
         self.seed = config.seed
         self._prompt: Any = None
         self._dsg: Any = None

@@ -161,7 +161,7 @@ def episode_records(
             prompt_text=prompt.text, response_text=response, image_path=image,
             valid_object_ids=[int(i) for i in prompt.valid_object_ids],
             valid_room_ids=[int(i) for i in prompt.valid_room_ids],
-            outcome=outcome, panorama_path=panorama,
+            outcome=outcome, panorama_path=panorama, check=bool(prompt.check), request_id=str(decision.request_id),
         ))
     return records
 

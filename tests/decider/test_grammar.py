@@ -57,3 +57,13 @@ def test_a_negative_id_is_refused():
 def test_an_absurd_reasoning_bound_is_refused():
     with pytest.raises(DeciderError, match="reasoning_max_chars=5000"):
         ResponseFormat(reasoning_max_chars=5000)
+
+
+def test_a_target_check_is_answered_under_the_yes_no_grammar():
+    from localnav_ros.decider.grammar import build_check_grammar, grammar_for
+    from localnav_ros.decider.types import DecisionInput
+
+    check = grammar_for(DecisionInput("q", valid_object_ids=frozenset({3}), check=True), ResponseFormat())
+    assert check == build_check_grammar() and check.text == 'root ::= "yes" | "no"\n' and check.max_tokens == 4
+    decision = grammar_for(DecisionInput("q", valid_object_ids=frozenset({3})), ResponseFormat())
+    assert "navigate" in decision.text

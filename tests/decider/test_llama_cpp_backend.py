@@ -220,3 +220,16 @@ def test_the_shipped_student_answers_in_the_teachers_words_where_the_untrained_m
     assert (student[0].action, student[0].argument) == ("navigate", "3")  # the listed sofa
     assert student[1].action != "navigate"  # no piano is listed; the untrained model goes to the prompt's example id
     assert (untrained[1].action, untrained[1].argument) == ("navigate", "3")
+
+
+def test_a_target_check_gets_yes_or_no_from_the_model(backend):
+    from localnav_ros.prompting.check import CheckConfig, check_text
+
+    sofa = ObjectNode(12, "sofa", (1.0, 0.0, 0.4), (0.5, -0.4, 0.0), (1.5, 0.4, 0.8), room_id=2)
+    graph = SceneGraph(objects={12: sofa},
+                       rooms={2: RoomNode(2, (0.0, 0.0, 0.0), "living room")}, agent_position_m=(0.0, 0.0, 0.0))
+    text = check_text(graph, 12, "a sofa", CheckConfig())
+    for seed in (1, 2, 3):
+        result = backend.decide(DecisionInput(text=text, valid_object_ids=frozenset({12}), seed=seed, check=True))
+        assert result.valid and result.raw_text in ("yes", "no") and result.action == result.raw_text
+        assert result.generated_tokens <= 2

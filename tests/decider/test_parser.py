@@ -7,6 +7,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from localnav_ros.decider import parse_answer
+from localnav_ros.decider.parser import parse_check
 from localnav_ros.vocab import ACTIONS
 
 OBJECTS = {6, 12}
@@ -102,3 +103,16 @@ def test_fuzzed_answers_never_raise_and_stay_consistent(answer):
 @given(st.text(max_size=2000))
 def test_arbitrary_unicode_never_raises(answer):
     parse_answer(answer, OBJECTS, ROOMS)
+
+
+@pytest.mark.parametrize("answer, action", [("yes", "yes"), ("No.", "no"), ("<ANSWER>yes</ANSWER>", "yes"),
+                                            (" It is not; no", "no"), ("YES, it is the sofa", "yes")])
+def test_a_target_check_answer_is_yes_or_no(answer, action):
+    parsed = parse_check(answer)
+    assert (parsed.valid, parsed.action, parsed.argument) == (True, action, "")
+
+
+@pytest.mark.parametrize("answer", ["", "maybe", "yes or no", "yesterday", "done()", None])
+def test_a_check_answer_without_exactly_one_yes_or_no_is_invalid(answer):
+    parsed = parse_check(answer)
+    assert not parsed.valid and parsed.action == "" and parsed.invalid_reason

@@ -241,3 +241,24 @@ def test_a_candidate_reached_before_and_left_is_not_gone_back_to():
     history = ["navigate(O(2)): reached", "navigate(O(5)): reached"]
     result = decide(prompt("a blue sofa", "R(1)", "", sofas({5: "red"}), history), objects={2, 3, 5, 8})
     assert (result.action, result.argument) == ("navigate", "8")
+
+
+def check(goal, target, near="none"):
+    text = "\n".join([f"OBJECTIVE: Find and navigate to the closest: {goal}",
+                      f"TARGET: {target} in R(0), 0.4 m from you",
+                      f"Objects within 1.0 m of it: {near}",
+                      f"QUESTION: Is {target.split()[0]} {goal}? Answer yes or no."])
+    inp = DecisionInput(text=text, valid_object_ids=frozenset({5}), request_id="r-check1", check=True)
+    return TeacherBackend(TeacherConfig(), labels=LABELS).decide(inp)
+
+
+def test_the_teacher_answers_a_target_check_by_label_context_and_colour():
+    assert check("a sofa", "sofa_O(5)").action == "yes"
+    assert check("a sofa", "bed_O(5)").action == "no"
+    assert check("a chair with a person sitting on it", "chair_O(5)", "person_O(6), table_O(7)").action == "yes"
+    assert check("a chair with a person sitting on it", "chair_O(5)", "table_O(7)").action == "no"
+    assert check("a red sofa", "sofa_O(5) (blue)").action == "no"
+    assert check("a red sofa", "sofa_O(5) (red)").action == "yes"
+    assert check("a red sofa", "sofa_O(5) (colour unclear)").action == "yes"
+    answer = check("a sofa", "object_O(5), no longer in the scene graph")
+    assert (answer.action, answer.valid, answer.raw_text) == ("no", True, "no")

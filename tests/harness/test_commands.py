@@ -7,6 +7,7 @@ import pytest
 
 from localnav_ros.bags import read_bag
 from localnav_ros.cli import main
+from localnav_ros.navigator.types import is_check_request
 from localnav_ros.scene_graph.spark_io import from_dsg_bytes
 
 BAGS = Path(__file__).resolve().parents[2] / "bags"
@@ -20,7 +21,9 @@ def test_the_teacher_finds_the_chair_with_a_person_sitting_on_it_closed_loop(tmp
     assert episode["success"] is True and episode["spl"] > 0.0
     assert summary["aggregate"]["success"] == 1.0
     decisions = [m.decode() for m in read_bag(tmp_path / "outputs.mcap", topics={"/localnav/decision"})]
-    assert len(decisions) == episode["queries"] and decisions[-1].action == "done"
+    actions = [d for d in decisions if not is_check_request(d.request_id)]
+    assert len(actions) == episode["queries"] and actions[-1].action == "done"
+    assert [d.action for d in decisions if is_check_request(d.request_id)] == ["yes"] and episode["checks"] == 1
     assert all(d.valid for d in decisions)
 
 

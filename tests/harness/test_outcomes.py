@@ -3,7 +3,7 @@
 tests/resources/closed_loop_outcomes.json holds success, queries, path length and SPL of teacher
 episodes and one embedded-model episode as the code before the speed-ups of issue 40 ran them
 (the commit is in the file). Any change to what an episode computes fails here, whichever
-optimisation caused it.
+optimisation caused it. They were recorded before the target check existed, so it is off here.
 """
 
 import json
@@ -21,7 +21,9 @@ RECORDED = json.loads((Path(__file__).resolve().parents[1] / "resources" / "clos
 @pytest.mark.slow
 @pytest.mark.parametrize("recorded", RECORDED["sets"], ids=lambda s: s["decider"])
 def test_episodes_end_as_they_did_before_the_speed_ups(recorded):
-    config = RunConfig(decider=decider_overrides(recorded["decider"]), navigator={"max_queries": 25}, seed=0)
+    navigator = {"max_queries": 25, "check_before_done": False}
+    config = RunConfig(decider=decider_overrides(recorded["decider"]), navigator=navigator,
+                       seed=0)
     tasks = episode_tasks(recorded["split"], recorded["episodes"], recorded["seed"], recorded["episodes_per_home"])
     jobs = episode_jobs(tasks, config)[:len(recorded["outcomes"])]  # a set's first episodes
     for job, expected in zip(jobs, recorded["outcomes"], strict=True):

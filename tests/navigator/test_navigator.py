@@ -324,6 +324,7 @@ def test_done_succeeds_and_the_next_task_starts_on_the_same_graph():
     run.decide("navigate", "12")
     run.arrive()
     run.decide("done")
+    run.decide("yes")  # the target check
     states = [(s.task_id, s.state) for s in run.all(StatusOut)]
     assert ("t1", NavState.SUCCEEDED) in states
     request = run.last(DecisionRequestOut)
@@ -488,3 +489,75 @@ def test_find_new_rooms_gives_up_after_its_frontier_budget():
     run.arrive()
     run.arrive()
     assert run.last(DecisionRequestOut).history == ("find_new_rooms(): no new room found (2 frontiers tried)",)
+
+
+def test_done_next_to_the_object_reached_asks_a_target_check_and_yes_ends_the_task():
+    run = Run()
+    run.decide("navigate", "12")
+    run.arrive()
+    run.decide("done")
+    check = run.last(DecisionRequestOut)
+    assert (check.request_id, check.check_object_id, check.history) == ("t1-check1", 12, ("navigate(O(12)): reached",))
+    assert run.nav.status(run.now).state == NavState.DECIDING
+    run.decide("yes")
+    result = run.nav.results[0]
+    assert (result.succeeded, result.queries, result.checks) == (True, 2, 1)
+    assert result.history[-1] == "done(): reached"
+
+
+def test_a_no_goes_into_the_history_and_the_search_goes_on_until_the_checks_are_spent():
+    run = Run()
+    run.decide("navigate", "12")
+    run.arrive()
+    run.decide("done")
+    run.decide("no")
+    request = run.last(DecisionRequestOut)
+    assert (request.request_id, request.check_object_id) == ("t1-3", None)
+    assert request.history[-1] == "done(): rejected (O(12) is not the goal)"
+    run.decide("done")  # again, without moving: the same object, refused without asking
+    request = run.last(DecisionRequestOut)
+    assert request.request_id == "t1-4"
+    assert request.history[-1] == "done(): rejected (no object reached; navigate() to it first)"
+    assert not run.nav.results
+    run.decide("done")  # max_checks (2) spent: this done() stands
+    assert [(r.succeeded, r.checks, r.queries) for r in run.nav.results] == [(True, 2, 4)]
+
+
+def test_done_before_reaching_any_object_is_refused_and_moving_away_forgets_the_object():
+    run = Run()
+    run.decide("done")
+    assert run.last(DecisionRequestOut).history == ("done(): rejected (no object reached; navigate() to it first)",)
+    run.decide("navigate", "12")
+    run.arrive()
+    run.decide("explore", "2")  # walks away from the chair
+    run.decide("done")
+    assert run.last(DecisionRequestOut).check_object_id is None and not run.nav.results
+
+
+def test_without_the_check_done_ends_the_task_at_once():
+    run = Run(NavigatorConfig(check_before_done=False))
+    run.decide("done")
+    assert [(r.succeeded, r.checks) for r in run.nav.results] == [(True, 0)]
+
+
+@pytest.mark.parametrize("answer", [dict(action="", valid=False, reason="unparsable"), dict(action="maybe")])
+def test_a_check_without_a_yes_or_no_lets_done_stand(answer):
+    run = Run()
+    run.decide("navigate", "12")
+    run.arrive()
+    run.decide("done")
+    run.advance()
+    request = run.last(DecisionRequestOut)
+    run.feed(run.nav.on_decision(DecisionIn(request.request_id, answer["action"], "", answer.get("valid", True),
+                                            answer.get("reason", "")), run.now))
+    assert [(r.succeeded, r.checks) for r in run.nav.results] == [(True, 1)]
+
+
+def test_an_unanswered_check_times_out_and_done_stands():
+    run = Run(NavigatorConfig(decision_timeout_s=5.0))
+    run.decide("navigate", "12")
+    run.arrive()
+    run.decide("done")
+    run.advance(6.0)
+    run.feed(run.nav.tick(run.now))
+    assert [(r.succeeded, r.checks) for r in run.nav.results] == [(True, 1)]

@@ -100,7 +100,8 @@ def run_episode(world, answers, start_xy=(1.0, 1.0)):
 def test_navigate_stops_within_the_success_distance_of_each_target_in_a_generated_home(world):
     home, _, graph = world
     targets = [o.id for o in home.objects if o.label in ("refrigerator", "toilet", "bed", "tv_monitor")]
-    nav, requests, settled, arrived = run_episode(world, [("navigate", str(t)) for t in targets] + [("done", "")])
+    script = [("navigate", str(t)) for t in targets] + [("done", ""), ("yes", "")]  # done(), then its target check
+    nav, requests, settled, arrived = run_episode(world, script)
     assert [line.split(":")[1] for line in nav.results[0].history[:-1]] == [" reached"] * len(targets)
     for target, (x, y, yaw), (ax, ay) in zip(targets, settled[1:], arrived[1:]):
         obj = graph.objects[target]

@@ -104,7 +104,7 @@ def test_status_goes_out_at_one_hertz_and_on_every_change(graph_run):
 
 
 def test_a_blocked_planner_fails_the_goal_and_done_ends_the_task(graph_run):
-    runtime, node, seen = graph_run(planner_block_grace_s=0.0)
+    runtime, node, seen = graph_run(planner_block_grace_s=0.0, check_before_done=False)
     runtime.publish("/localnav/decision", decision("t1-1", "explore", "0"), S)
     runtime.spin_until(2 * S)
     goal_id = str(stamp_to_ns(seen["/localnav/point_goal"][-1].header.stamp))

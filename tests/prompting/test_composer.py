@@ -82,3 +82,33 @@ def test_each_style_composes(style: PromptStyle) -> None:
     assert prompt.style is style
     assert ("<REASONING>" in prompt.text) is (style is not PromptStyle.NO_COT)
     assert prompt.token_count > 0
+
+
+def test_a_target_check_asks_about_one_object_with_its_room_distance_and_neighbours() -> None:
+    goal = "a chair next to a dining table"
+    prompt = Composer().compose_check(fixed_graph(), goal, 1, frame=grey_frame(chair_camera()))
+    assert prompt.text.splitlines() == [
+        "OBJECTIVE: Find and navigate to the closest: a chair next to a dining table",
+        "TARGET: chair_O(1) in R(0), 0.2 m from you",
+        "Objects within 1.0 m of it: dining_table_O(2)",
+        "QUESTION: Is chair_O(1) a chair next to a dining table? Answer yes or no.",
+    ]
+    assert (prompt.check_object_id, prompt.valid_object_ids, prompt.valid_room_ids) == (1, (1,), ())
+    assert [m.object_id for m in prompt.marks] == [1]
+    assert prompt.image is not None and prompt.image.shape == (240, 240, 3) and prompt.panorama is None
+
+
+def test_a_target_check_on_an_object_the_graph_dropped_knows_nothing_of_it() -> None:
+    prompt = Composer().compose_check(fixed_graph(), "a sofa", 42, frame=grey_frame(chair_camera()))
+    assert "TARGET: object_O(42), no longer in the scene graph" in prompt.text
+    assert prompt.valid_object_ids == () and prompt.marks == ()
+    assert prompt.image is not None and prompt.image.shape == (360, 640, 3)  # the view, nothing marked
+
+
+def test_the_check_question_is_configured() -> None:
+    from localnav_ros.prompting.check import CheckConfig
+
+    config = ComposerConfig(check=CheckConfig(question="Q: {object} = {goal}? yes/no"))
+    assert Composer(config).compose_check(fixed_graph(), "a sofa", 3).text.endswith("Q: sofa_O(3) = a sofa? yes/no")
+    with pytest.raises(Exception, match="must name"):
+        CheckConfig(question="Is it the goal?")

@@ -16,6 +16,7 @@ import pytest
 
 from localnav_ros.decider import DecisionInput, parse_answer
 from localnav_ros.decider.chat import build_messages
+from localnav_ros.decider.parser import parse_check
 from localnav_ros.harness.scenarios import episode_tasks
 from localnav_ros.msgs import image_to_rgb, make, numpy_to_image
 from localnav_ros.runtime import InProcessRuntime
@@ -113,7 +114,11 @@ def test_prompts_are_what_the_decider_received_and_responses_parse_to_its_action
         assert row["valid_room_ids"] == list(prompt.valid_room_ids)
         assert row["response_text"] == decision.raw_text
         assert record_input({**row, "image_path": "", "panorama_path": ""}, 0).request_id == decision.request_id
-        parsed = parse_answer(row["response_text"], frozenset(row["valid_object_ids"]), frozenset(row["valid_room_ids"]))
+        assert row["check"] == bool(prompt.check) and row["request_id"] == decision.request_id
+        if row["check"]:  # a target check's question: yes or no
+            parsed = parse_check(row["response_text"])
+        else:
+            parsed = parse_answer(row["response_text"], frozenset(row["valid_object_ids"]), frozenset(row["valid_room_ids"]))
         assert parsed.valid and (parsed.action, parsed.argument) == (decision.action, decision.argument)
 
 

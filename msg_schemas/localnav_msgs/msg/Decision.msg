@@ -2,7 +2,7 @@
 std_msgs/Header header
 string request_id
 string raw_text
-# navigate, explore, find_new_rooms, done; empty when invalid.
+# navigate, explore, find_new_rooms, done (yes or no for a target check); empty when invalid.
 string action
 # The object id (navigate) or room id (explore) as text; empty otherwise.
 string argument

@@ -11,3 +11,5 @@ sensor_msgs/Image image
 sensor_msgs/Image panorama
 uint32[] valid_object_ids
 uint32[] valid_room_ids
+# A target check's question (DecisionRequest.check): the answer is yes or no, not an action.
+bool check
