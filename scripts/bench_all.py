@@ -130,18 +130,20 @@ def bench_figures(stdout: str) -> dict[str, int | float | str]:
     return figures
 
 
-def run(benchmark: Benchmark, variant: str, commit: str) -> dict[str, object]:
-    """Run one benchmark in this interpreter's environment; its results-file entry."""
+def run(benchmark: Benchmark, variant: str, commit: str, keep: Path | None = None) -> dict[str, object]:
+    """Run one benchmark in this interpreter's environment; its results-file entry. With keep, an
+    evaluation's --out is keep/<name> (its summary.json, for a paired comparison), else a temporary one."""
     with tempfile.TemporaryDirectory() as tmp:
-        argv = benchmark.command(variant, Path(tmp) / "out")
+        out = keep / benchmark.name if keep is not None else Path(tmp) / "out"
+        argv = benchmark.command(variant, out)
         started = time.perf_counter()
         proc = subprocess.run(argv, cwd=ROOT, capture_output=True, text=True)
         seconds = time.perf_counter() - started
         if proc.returncode != 0:
             sys.stderr.write(f"--- {benchmark.name} failed (exit {proc.returncode}):\n{proc.stderr[-3000:]}\n")
-        figures = benchmark.figures(proc.stdout, Path(tmp) / "out") if proc.returncode == 0 else {}
+        figures = benchmark.figures(proc.stdout, out) if proc.returncode == 0 else {}
     shown = [os.path.relpath(arg, ROOT) if arg.startswith(sys.prefix) else arg for arg in argv]
-    shown = ["OUT" if arg.startswith(tmp) else arg for arg in shown]
+    shown = ["OUT" if arg == str(out) else arg for arg in shown]
     return {
         "command": shlex.join(shown),
         "variant": variant,
@@ -170,6 +172,7 @@ def main() -> int:
     variant.add_argument("--quick", action="store_true", help="every benchmark's quick variant")
     variant.add_argument("--full", action="store_true", help="every benchmark's full variant")
     parser.add_argument("--results", type=Path, default=RESULTS)
+    parser.add_argument("--keep", type=Path, help="keep each evaluation's output folder as KEEP/<name>")
     args = parser.parse_args()
     unknown = set(args.names) - {b.name for b in BENCHMARKS}
     if unknown:
@@ -181,7 +184,7 @@ def main() -> int:
     failures = 0
     for benchmark in chosen:
         variant = "quick" if args.quick or (benchmark.full_over_10_min and not args.full) else "full"
-        entry = run(benchmark, variant, commit)
+        entry = run(benchmark, variant, commit, args.keep.resolve() if args.keep else None)
         results = load(args.results)
         results[benchmark.name] = entry
         save(args.results, results)
