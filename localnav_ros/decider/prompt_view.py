@@ -23,7 +23,7 @@ _LOCATION = re.compile(r"^Current Location:\s*(?:R\((\d+)\)|.*)$", re.MULTILINE)
 _NEARBY = re.compile(r"^Objects within [\d.]+ m:\s*(.*)$", re.MULTILINE)
 _HEADER = re.compile(r"^([A-Z][A-Z ]+[A-Z])(?: \(.*\))?:")
 _OBJECT_COLOUR = re.compile(r"[A-Za-z][A-Za-z0-9_]*_O\((\d+)\) \(([^)]*)\)")
-_TARGET = re.compile(r"^TARGET:\s*([A-Za-z][A-Za-z0-9_]*)_O\((\d+)\)(?: \(([^)]*)\))?", re.MULTILINE)
+_TARGET = re.compile(r"^TARGET:\s*([A-Za-z][A-Za-z0-9_]*)_O\(\d+\)(?: \(([^)]*)\))?", re.MULTILINE)
 _NEAR_IT = re.compile(r"^Objects within [\d.]+ m of it:\s*(.*)$", re.MULTILINE)
 
 
@@ -103,7 +103,6 @@ class CheckView:
     """The facts a target check's question states: the goal, the object, its colour, its neighbours."""
 
     goal: str
-    object_id: int | None
     label: str
     colour: str | None
     near_labels: tuple[str, ...]
@@ -116,8 +115,7 @@ def read_check(text: str) -> CheckView:
     near = _NEAR_IT.search(text)
     return CheckView(
         goal=goal_match.group(1) if goal_match else "",
-        object_id=int(target.group(2)) if target else None,
         label=target.group(1) if target else "",
-        colour=target.group(3).strip() if target and target.group(3) else None,
+        colour=target.group(2).strip() if target and target.group(2) else None,
         near_labels=tuple(label for label, _ in _OBJECT.findall(near.group(1))) if near else (),
     )

@@ -175,10 +175,11 @@ class Navigator:
         out: list[NavigatorOutput] = []
         task, action = self._task, self._action
         if task is not None and self._state == NavState.DECIDING:
-            if now_ns - task.request_ns > self.config.decision_timeout_s * _NS and task.checking is not None:
-                self._checked(DecisionIn(task.request_id, "", "", False, "decider timed out"), now_ns, out)
-            elif now_ns - task.request_ns > self.config.decision_timeout_s * _NS:
-                self._invalid("", "", "decider timed out", now_ns, out)
+            if now_ns - task.request_ns > self.config.decision_timeout_s * _NS:
+                if task.checking is not None:
+                    self._checked(DecisionIn(task.request_id, "", "", False, "decider timed out"), now_ns, out)
+                else:
+                    self._invalid("", "", "decider timed out", now_ns, out)
         elif action is not None:
             self._check_progress(now_ns, out)
             if self._action is action and now_ns - action.last_sent_ns >= self.config.goal_resend_s * _NS:

@@ -56,24 +56,20 @@ def check_text(graph: SceneGraph, object_id: int, goal: str, config: CheckConfig
     obj = graph.objects.get(object_id)
     if obj is None:
         token = f"object_O({object_id})"
-        return "\n".join([
-            f"OBJECTIVE: Find and navigate to the closest: {goal}",
-            f"TARGET: {token}, no longer in the scene graph",
-            f"Objects within {config.near_radius_m:.1f} m of it: none",
-            config.question.format(object=token, goal=goal),
-        ])
-    token = object_token(obj)
-    named = f"{token} ({'colour unclear' if colour == UNSURE else colour})" if colour else token
-    room = graph.rooms.get(obj.room_id) if obj.room_id is not None else None
-    where = f" in {room_token(room.id)}" + (f" ({room.label})" if room.label else "") if room is not None else ""
-    away = ""
-    if graph.agent_position_m is not None:
-        away = f", {ground_distance_m(obj, graph.agent_position_m):.1f} m from you"
-    near = sorted((ground_distance_m(o, obj.position_m), o.id) for o in graph.objects.values() if o.id != object_id)
-    near_tokens = [object_token(graph.objects[i]) for d, i in near if d <= config.near_radius_m]
+        target, near_tokens = f"{token}, no longer in the scene graph", []
+    else:
+        token = object_token(obj)
+        named = f"{token} ({'colour unclear' if colour == UNSURE else colour})" if colour else token
+        room = graph.rooms.get(obj.room_id) if obj.room_id is not None else None
+        where = f" in {room_token(room.id)}" + (f" ({room.label})" if room.label else "") if room is not None else ""
+        agent = graph.agent_position_m
+        away = f", {ground_distance_m(obj, agent):.1f} m from you" if agent is not None else ""
+        near = sorted((ground_distance_m(o, obj.position_m), o.id) for o in graph.objects.values() if o.id != object_id)
+        target = f"{named}{where}{away}"
+        near_tokens = [object_token(graph.objects[i]) for d, i in near if d <= config.near_radius_m]
     return "\n".join([
         f"OBJECTIVE: Find and navigate to the closest: {goal}",
-        f"TARGET: {named}{where}{away}",
+        f"TARGET: {target}",
         f"Objects within {config.near_radius_m:.1f} m of it: {', '.join(near_tokens) or 'none'}",
         config.question.format(object=token, goal=goal),
     ])
