@@ -252,8 +252,7 @@ class Navigator:
         task = self._task
         assert task is not None
         if not self.config.check_before_done or task.checks >= self.config.max_checks:
-            task.history.append(HistoryEntry("done", "", Outcome.REACHED))
-            self._end_task(True, "done", now_ns, out)
+            self._accept_done(now_ns, out)
             return
         task.checks += 1
         if task.at_object is None:
@@ -283,6 +282,11 @@ class Navigator:
         if answer != "yes":
             logger.warning("task %s: target check of O(%d) got no yes or no (%s); done() stands", task.task_id,
                            object_id, decision.invalid_reason or repr(decision.action))
+        self._accept_done(now_ns, out)
+
+    def _accept_done(self, now_ns: int, out: list[NavigatorOutput]) -> None:
+        task = self._task
+        assert task is not None
         task.history.append(HistoryEntry("done", "", Outcome.REACHED))
         self._end_task(True, "done", now_ns, out)
 

@@ -5,7 +5,8 @@ prompt does (label_O(id)), its room, how far the agent stands from it, the objec
 it (a goal such as "a chair with a person sitting on it" is decided by them) and, for a colour
 goal, the colour word the composer read for it, then asks for yes or no. The line markers
 (OBJECTIVE, TARGET, "Objects within ... of it", QUESTION) are fixed, since the scripted teacher
-reads them back (decider.prompt_view.read_check); the question's wording is configured.
+reads them back (decider.prompt_view.read_check), and the objective and colour words are the
+normal prompt style's; the question's wording is configured.
 """
 
 from __future__ import annotations
@@ -18,6 +19,7 @@ from localnav_ros.prompting.colours import UNSURE
 from localnav_ros.prompting.errors import PromptError
 from localnav_ros.prompting.marks import Mark
 from localnav_ros.prompting.text import object_token, room_token
+from localnav_ros.prompting.wording import NORMAL_WORDING
 from localnav_ros.scene_graph.types import SceneGraph, ground_distance_m
 
 __all__ = ["CheckConfig", "check_text", "crop_around"]
@@ -52,6 +54,7 @@ def check_text(graph: SceneGraph, object_id: int, goal: str, config: CheckConfig
     An object the graph no longer holds (the builder merged or dropped it) is named object_O(id)
     with nothing known about it, so the answer can only be no.
     """
+    w = NORMAL_WORDING
     goal = " ".join(goal.split())
     obj = graph.objects.get(object_id)
     if obj is None:
@@ -59,7 +62,8 @@ def check_text(graph: SceneGraph, object_id: int, goal: str, config: CheckConfig
         target, near_tokens = f"{token}, no longer in the scene graph", []
     else:
         token = object_token(obj)
-        named = f"{token} ({'colour unclear' if colour == UNSURE else colour})" if colour else token
+        word = w.colour_unsure if colour == UNSURE else colour
+        named = w.object_colour.format(object=token, colour=word) if colour else token
         room = graph.rooms.get(obj.room_id) if obj.room_id is not None else None
         where = f" in {room_token(room.id)}" + (f" ({room.label})" if room.label else "") if room is not None else ""
         agent = graph.agent_position_m
@@ -68,9 +72,9 @@ def check_text(graph: SceneGraph, object_id: int, goal: str, config: CheckConfig
         target = f"{named}{where}{away}"
         near_tokens = [object_token(graph.objects[i]) for d, i in near if d <= config.near_radius_m]
     return "\n".join([
-        f"OBJECTIVE: Find and navigate to the closest: {goal}",
+        w.objective.format(goal=goal),
         f"TARGET: {target}",
-        f"Objects within {config.near_radius_m:.1f} m of it: {', '.join(near_tokens) or 'none'}",
+        f"Objects within {config.near_radius_m:.1f} m of it: {', '.join(near_tokens) or w.none_word}",
         config.question.format(object=token, goal=goal),
     ])
 
