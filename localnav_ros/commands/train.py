@@ -50,6 +50,8 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
         help="a vlm_decider parameter (YAML value), e.g. openai.base_url=http://127.0.0.1:8080/v1; repeat",
     )
     traces.add_argument("--max-leg-s", type=float, default=400.0, help="sim seconds one episode may take")
+    traces.add_argument("--check-negatives", type=int, default=0, metavar="N",
+                        help="at each target check, N counterfactual checks of other objects, answered by the teacher")
     traces.add_argument("--out", type=Path, required=True)
     add_executor_arguments(traces, what="episodes")
 
@@ -182,7 +184,8 @@ def run_traces(args: argparse.Namespace, cache_dir: Path) -> int:
     try:
         manifest = collect_traces(
             args.split, args.episodes, args.seed, args.decider, args.out, episodes_per_home=args.episodes_per_home,
-            decider_parameters=parse_decider_params(args.decider_param), max_leg_s=args.max_leg_s, executor=runner,
+            decider_parameters=parse_decider_params(args.decider_param), max_leg_s=args.max_leg_s,
+            check_negatives=args.check_negatives, executor=runner,
         )
     finally:
         runner.close()

@@ -18,16 +18,16 @@ import logging
 import time
 from collections import Counter
 from collections.abc import Iterable, Mapping
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Any
 
 import cv2
 import numpy as np
 
-from localnav_ros.decider.parser import parse_answer
+from localnav_ros.decider.parser import parse_answer, parse_check
 from localnav_ros.decider.types import Backend, DecisionInput, seed_for_request
 from localnav_ros.training.errors import TrainingError
-from localnav_ros.vocab import ACTIONS, ARGUMENT_FREE_ACTIONS
+from localnav_ros.vocab import ACTIONS, ARGUMENT_FREE_ACTIONS, CHECK_ANSWERS
 
 __all__ = ["ActionAgreement", "AgreementReport", "agreement_table", "decision_agreement", "record_input"]
 
@@ -65,6 +65,8 @@ class AgreementReport:
         answered: Student action -> count ("invalid" for answers that did not parse).
         generated_tokens: Mean generated tokens per answer.
         seconds_per_decision: Mean wall time of one answer.
+        checks: Target-check records, teacher answer (yes, no) -> student answer (yes, no,
+            invalid) -> count; scored apart, since a yes or no is not an action.
     """
 
     records: int
@@ -75,6 +77,7 @@ class AgreementReport:
     answered: dict[str, int]
     generated_tokens: float
     seconds_per_decision: float
+    checks: dict[str, dict[str, int]] = field(default_factory=dict)
 
     @property
     def exact_rate(self) -> float:
@@ -120,8 +123,8 @@ def record_input(row: Mapping[str, Any], base_seed: int) -> DecisionInput:
 
 
 def decision_agreement(rows: Iterable[Mapping[str, Any]], backend: Backend, base_seed: int = 0) -> AgreementReport:
-    """Answer every decision record with backend and compare with the teacher's answer in response_text
-    (target checks are not decisions and are left out).
+    """Answer every record with backend and compare with the teacher's answer in response_text: the
+    decisions' actions, and apart from them the target checks' yes or no.
 
     Raises:
         TrainingError: for no records, or a record whose teacher answer does not parse (such a
@@ -131,13 +134,19 @@ def decision_agreement(rows: Iterable[Mapping[str, Any]], backend: Backend, base
     same: Counter[str] = Counter()
     exact: Counter[str] = Counter()
     answered: Counter[str] = Counter()
+    checks: dict[str, Counter[str]] = {answer: Counter() for answer in CHECK_ANSWERS}
     homes: set[str] = set()
     tokens = 0
     seconds = 0.0
     for row in rows:
-        if row.get("check"):
-            continue
         inp = record_input(row, base_seed)
+        if inp.check:
+            label = parse_check(row["response_text"])
+            if not label.valid:
+                raise TrainingError(f"record {inp.request_id}: the teacher's check answer is not yes or no")
+            said = backend.decide(inp)
+            checks[label.action][said.action if said.valid else "invalid"] += 1
+            continue
         label = parse_answer(row["response_text"], inp.valid_object_ids, inp.valid_room_ids)
         if not label.valid:
             raise TrainingError(
@@ -169,6 +178,7 @@ def decision_agreement(rows: Iterable[Mapping[str, Any]], backend: Backend, base
         answered={a: answered[a] for a in (*ACTIONS, "invalid") if answered[a]},
         generated_tokens=tokens / records,
         seconds_per_decision=seconds / records,
+        checks={teacher_said: dict(counts) for teacher_said, counts in checks.items() if counts},
     )
 
 
@@ -191,4 +201,8 @@ def agreement_table(report: AgreementReport) -> str:
         f"({100 * constant_exact / report.records:.1f}%).",
         f"{report.generated_tokens:.1f} generated tokens and {report.seconds_per_decision:.2f} s per decision.",
     ]
+    for teacher_said, counts in report.checks.items():
+        answers = ", ".join(f"{said} {count}" for said, count in sorted(counts.items()))
+        lines.append(f"Target checks the teacher answered {teacher_said}: {sum(counts.values())}; "
+                     f"student answered {answers}.")
     return "\n".join(lines) + "\n"

@@ -52,6 +52,10 @@ class LoraSettings:
     target_modules: str | tuple[str, ...] = "all-linear"
 
 
+SFT_RECORDS = ("all", "checks")
+"""SftConfig.records: every record, or only the target checks."""
+
+
 @dataclass(frozen=True)
 class SftConfig:
     """LoRA supervised fine-tuning on teacher traces (paper: rank 16, alpha 16, lr 2e-5, 500 steps).
@@ -82,6 +86,8 @@ class SftConfig:
         action_repeats: Teacher action -> how many times each training record with that action
             appears (others once; validation unchanged), e.g. {navigate: 3, done: 2} against a
             find_new_rooms()-heavy mix (dataset.repeat_by_action).
+        records: What to train on, training and validation alike: "all" the records, or only the
+            target "checks" (their yes or no), to teach the check without training the decisions again.
     """
 
     base_model: str = EMBEDDED_MODEL
@@ -103,6 +109,11 @@ class SftConfig:
     validation_fraction: float = 0.1
     init_adapter: str = ""
     action_repeats: dict[str, int] = field(default_factory=dict)
+    records: str = "all"
+
+    def __post_init__(self) -> None:
+        if self.records not in SFT_RECORDS:
+            raise TrainingError(f"records {self.records!r} is not one of {SFT_RECORDS}")
 
 
 @dataclass(frozen=True)

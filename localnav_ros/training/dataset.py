@@ -14,7 +14,8 @@ Fields of a record (`TraceRecord`):
     valid_object_ids (list[int]), valid_room_ids (list[int]),
     outcome ("success" | "failure": the episode's result; "relabelled": a state the student
     visited, answered by the teacher (DAgger, training.dagger), whatever the episode's result;
-    SFT keeps successes and relabelled records),
+    "counterfactual": a target check about another object than the one checked, answered by the
+    teacher (training.check_negatives); SFT keeps successes, relabelled and counterfactual records),
     panorama_path (str, relative, "" if the prompt had no look-around panorama),
     check (bool: a target check's question, answered yes or no, not a decision),
     request_id (str: the navigator's id of the request, "" in traces made before it was kept).
@@ -59,8 +60,8 @@ logger = logging.getLogger(__name__)
 TRACES_FILE = "traces.jsonl"
 IMAGES_DIR = "images"
 REQUIRED_FIELDS = ("prompt_text", "response_text")
-OUTCOMES = ("success", "failure", "relabelled")
-TRAINED_OUTCOMES = ("success", "relabelled")  # what load_traces keeps by default
+OUTCOMES = ("success", "failure", "relabelled", "counterfactual")
+TRAINED_OUTCOMES = ("success", "relabelled", "counterfactual")  # what load_traces keeps by default
 
 
 @dataclass(frozen=True)

@@ -35,8 +35,8 @@ def sft_stage(
     cache_dir: Path,
     column_map: Mapping[str, str] | None = None,
 ) -> SftResult:
-    """Load the trace folders as one set, split it by home, repeat the training records of the configured
-    actions, then LoRA-fine-tune the configured base on it."""
+    """Load the trace folders as one set (only its target checks for records: checks), split it by home,
+    repeat the training records of the configured actions, then LoRA-fine-tune the configured base on it."""
     from datasets import concatenate_datasets
 
     from localnav_ros.training.models import load_model_and_tokenizer, resolve_base
@@ -44,6 +44,10 @@ def sft_stage(
     if not traces:
         raise TrainingError("SFT needs at least one trace folder")
     records = concatenate_datasets([load_traces(folder, column_map) for folder in traces])
+    if config.records == "checks":
+        records = records.filter(lambda row: row["check"])
+        if not len(records):
+            raise TrainingError(f"records: checks, but {', '.join(map(str, traces))} hold no target checks")
     splits = split_by_home(records, config.validation_fraction, config.seed)
     train = repeat_by_action(splits["train"], config.action_repeats) if config.action_repeats else splits["train"]
     base_dir = resolve_base(config.base_model, cache_dir)

@@ -16,8 +16,9 @@ are the states the student's own mistakes lead to, which teacher traces never re
 manifest.json (TraceManifest): backend, decider_parameters, split, seed (episode selection and
 run seed), episodes_per_home, home_seeds, episodes_requested, episodes_run,
 successful_episodes, failed_episodes, success_rate, decisions_kept, dropped (reason -> count),
-episodes (per episode: episode_id, home_id, goal, success, decisions, kept), relabelled
-(answers are the teacher's), revision, wall_seconds.
+episodes (per episode: episode_id, home_id, goal, success, decisions, counterfactual_checks, kept), relabelled
+(answers are the teacher's), check_negatives (counterfactual checks asked at each target check,
+outcome "counterfactual"), revision, wall_seconds.
 """
 
 from __future__ import annotations
@@ -34,6 +35,7 @@ from typing import Any
 import numpy as np
 
 from localnav_ros.paths import git_revision
+from localnav_ros.training.check_negatives import CheckNegatives
 from localnav_ros.training.dataset import IMAGES_DIR, TRACES_FILE, TraceRecord, write_traces
 from localnav_ros.training.errors import TrainingError
 
@@ -49,10 +51,12 @@ DECISION_TOPIC = "/localnav/decision"
 
 @dataclass(frozen=True)
 class Exchange:
-    """One answered prompt: the localnav_msgs/Prompt the decider received and its Decision."""
+    """One answered prompt: the localnav_msgs/Prompt the decider received and its Decision, or a
+    counterfactual target check the teacher answered beside the run (training.check_negatives)."""
 
     prompt: Any
     decision: Any
+    counterfactual: bool = False
 
     @property
     def episode_id(self) -> str:
@@ -124,7 +128,8 @@ def episode_records(
 
     A failed episode's decisions, invalid answers and prompts whose image cannot be converted
     are left out and counted in dropped; step is the decision's index within the episode
-    (gaps mark what was left out). With a teacher (a backend with decide()), every prompt is
+    (gaps mark what was left out), and a counterfactual check's the step of the check it came
+    with (its images are named by its request id's suffix). With a teacher (a backend with decide()), every prompt is
     kept, whatever the episode's result and the decider's answer, with the teacher's answer as
     the response and "relabelled" as the outcome; a teacher answer that is not valid is dropped.
     """
@@ -135,10 +140,16 @@ def episode_records(
         dropped["failed_episode_decision"] += len(exchanges)
         return []
     records = []
-    for step, exchange in enumerate(exchanges):
+    decisions = 0
+    for exchange in exchanges:
         prompt, decision = exchange.prompt, exchange.decision
-        response, outcome = decision.raw_text, "success"
-        if teacher is not None:
+        step, suffix = decisions, ""
+        if exchange.counterfactual:
+            suffix = "x" + str(decision.request_id).rsplit("x", 1)[1]  # it comes just before its check
+        else:
+            decisions += 1
+        response, outcome = decision.raw_text, "counterfactual" if exchange.counterfactual else "success"
+        if teacher is not None and not exchange.counterfactual:
             # The teacher draws its wording from its own seed and the request id, not from the input's seed.
             label = teacher.decide(decision_input(prompt, seed=0))
             if not label.valid:
@@ -148,7 +159,7 @@ def episode_records(
         elif not decision.valid:
             dropped["invalid_decision"] += 1
             continue
-        stem = f"{IMAGES_DIR}/{exchange.episode_id}_{step:03d}"
+        stem = f"{IMAGES_DIR}/{exchange.episode_id}_{step:03d}{suffix}"
         try:
             image = _write_png(folder, f"{stem}.png", prompt.image)
             panorama = _write_png(folder, f"{stem}_panorama.png", prompt.panorama)
@@ -185,6 +196,7 @@ class TraceManifest:
     dropped: dict[str, int] = field(default_factory=dict)
     episodes: list[dict[str, Any]] = field(default_factory=list)
     relabelled: bool = False
+    check_negatives: int = 0
     revision: str = ""
     wall_seconds: float = 0.0
 
@@ -199,6 +211,7 @@ class TraceJob:
     folder: Path
     split: str
     relabel: bool
+    check_negatives: int = 0
 
 
 @dataclass
@@ -227,8 +240,18 @@ def run_trace_job(job: TraceJob) -> TaskTraces:
 
     teacher = relabelling_teacher() if job.relabel else None
     tap = TraceTap()
+    negatives = CheckNegatives(job.check_negatives, relabelling_teacher() if job.check_negatives else None,
+                               lambda prompt, decision: tap.exchanges.append(Exchange(prompt, decision, True)))
+
+    def attach(runtime: Any) -> None:
+        tap.attach(runtime)
+        if job.check_negatives:
+            negatives.attach(runtime)
+
     with models_kept_loaded():
-        results = TaskRun(job.home, job.task, job.config, taps=tap.attach).run()
+        run = TaskRun(job.home, job.task, job.config, taps=attach)
+        negatives.node = run.graph["prompt_composer"]
+        results = run.run()
     dropped: Counter[str] = Counter(tap.dropped)
     dropped["unanswered_prompt"] += tap.unanswered
     home_id = f"{job.split}-{job.task.home_seed}" + ("-2f" if job.task.two_floors else "")
@@ -237,8 +260,10 @@ def run_trace_job(job: TraceJob) -> TaskTraces:
         exchanges = [e for e in tap.exchanges if e.episode_id == leg.episode_id]
         kept = episode_records(exchanges, result.success, job.folder, home_id, job.split, leg.goal_text, dropped,
                                teacher)
+        counterfactual = sum(e.counterfactual for e in exchanges)
         out.episodes.append({"episode_id": leg.episode_id, "home_id": home_id, "goal": leg.goal_text,
-                             "success": bool(result.success), "decisions": len(exchanges), "kept": len(kept)})
+                             "success": bool(result.success), "decisions": len(exchanges) - counterfactual,
+                             "counterfactual_checks": counterfactual, "kept": len(kept)})
         out.records += kept
     return out
 
@@ -265,6 +290,7 @@ def collect_traces(
     decider_parameters: Mapping[str, Any] | None = None,
     max_leg_s: float = 400.0,
     relabel: bool = False,
+    check_negatives: int = 0,
     executor: Any | None = None,
 ) -> TraceManifest:
     """Run `episodes` episodes of a split in privileged mode and write the successful ones' decisions.
@@ -279,6 +305,8 @@ def collect_traces(
         decider_parameters: Further vlm_decider parameters, e.g. {"openai.base_url": ...}.
         max_leg_s: Sim seconds an episode may take before it counts as failed.
         relabel: Keep every prompt the decider got, answered by the scripted teacher (DAgger).
+        check_negatives: At each target check, this many counterfactual checks of other objects,
+            answered by the teacher (training.check_negatives; 0: none).
         executor: Where the tasks run (harness.executors; default this process). Records are
             written in task order whatever order the tasks finish in, so the folder is the same
             for any executor.
@@ -300,8 +328,8 @@ def collect_traces(
     config = RunConfig(platform="handheld", mode="privileged", decider={"backend": decider, **parameters},
                        max_leg_s=max_leg_s, seed=seed)
     manifest = TraceManifest(decider, parameters, split, seed, episodes_per_home, episodes, relabelled=relabel,
-                             revision=git_revision())
-    jobs = [TraceJob(home, task, config, folder, split, relabel)
+                             check_negatives=check_negatives, revision=git_revision())
+    jobs = [TraceJob(home, task, config, folder, split, relabel, check_negatives)
             for home, task in episode_tasks(split, episodes, seed, episodes_per_home)]
     dropped: Counter[str] = Counter()
     started = time.perf_counter()

@@ -86,3 +86,25 @@ def test_the_command_scores_the_embedded_model_through_llama_cpp(held_out, tmp_p
     assert report["records"] == 2 and report["valid"] == 2  # the grammar admits only allowed actions
     assert report["generated_tokens"] > 0 and report["seconds_per_decision"] > 0
     assert "| **all** | 2 |" in capsys.readouterr().out
+
+
+def check_row(target: str, near: str, answer: str, step: int) -> dict:
+    """A target check record as `train traces` writes it (prompting.check's lines)."""
+    text = "\n".join(["OBJECTIVE: Find and navigate to the closest: toilet", f"TARGET: {target}, 0.8 m from you",
+                      f"Objects within 1.0 m of it: {near}", f"QUESTION: Is {target} toilet? Answer yes or no."])
+    return {"episode_id": "val-2-0", "home_id": "home2", "step": step, "prompt_text": text, "response_text": answer,
+            "valid_object_ids": [20], "valid_room_ids": [], "image_path": "", "panorama_path": "", "check": True,
+            "request_id": f"val-2-0-check1x{step}"}
+
+
+def test_target_checks_are_scored_apart_by_the_teachers_yes_or_no(held_out):
+    rows = [dict(row) for row in load_traces(held_out)]
+    rows += [check_row("toilet_O(20)", "towel_O(18)", "yes", 0), check_row("towel_O(18)", "toilet_O(20)", "no", 1),
+             check_row("mirror_O(21)", "none", "yes", 2)]  # a wrong label: the teacher itself says no there
+    report = decision_agreement(rows, TeacherBackend())
+    assert (report.records, report.exact) == (4, 4)
+    assert report.checks == {"yes": {"yes": 1, "no": 1}, "no": {"no": 1}}
+    table = agreement_table(report)
+    assert "Target checks the teacher answered yes: 2; student answered no 1, yes 1." in table
+    with pytest.raises(TrainingError, match="not yes or no"):
+        decision_agreement([{**rows[-1], "response_text": "maybe"}], TeacherBackend())

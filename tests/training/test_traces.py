@@ -282,3 +282,26 @@ def test_two_workers_write_the_folder_one_process_writes(run, tmp_path):
     assert (tmp_path / TRACES_FILE).read_text() == (folder / TRACES_FILE).read_text()
     assert parallel.episodes == manifest.episodes
     assert sorted(p.name for p in (tmp_path / "images").iterdir()) == sorted(p.name for p in (folder / "images").iterdir())
+
+
+@pytest.mark.slow
+def test_counterfactual_checks_leave_the_episodes_as_they_were_and_the_teacher_turns_other_labels_down(run, tmp_path):
+    folder, manifest, _ = run
+    with_negatives = collect_traces("train", EPISODES, SEED, "teacher", tmp_path, episodes_per_home=1,
+                                    check_negatives=2)
+    real = [r for r in rows(tmp_path) if r["outcome"] != "counterfactual"]
+    assert real == rows(folder)  # the same records, the same images: the questions changed nothing the run did
+    for plain, extra in zip(manifest.episodes, with_negatives.episodes, strict=True):
+        assert (extra["episode_id"], extra["success"], extra["decisions"]) == (
+            plain["episode_id"], plain["success"], plain["decisions"])
+        assert extra["kept"] - plain["kept"] == extra["counterfactual_checks"] and not plain["counterfactual_checks"]
+    negatives = [r for r in rows(tmp_path) if r["outcome"] == "counterfactual"]
+    checks = {r["request_id"]: r for r in real if r["check"]}
+    assert negatives and len(negatives) == 2 * len(checks) and with_negatives.check_negatives == 2
+    for record in negatives:
+        checked = checks[record["request_id"].rsplit("x", 1)[0]]
+        assert record["check"] and record["episode_id"] == checked["episode_id"] and record["valid_object_ids"]
+        target_line = record["prompt_text"].splitlines()[1]
+        label = target_line.removeprefix("TARGET: ").split("_O(")[0]
+        if label != checked["prompt_text"].splitlines()[1].removeprefix("TARGET: ").split("_O(")[0]:
+            assert record["response_text"] == "no", target_line
