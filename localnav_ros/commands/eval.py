@@ -74,6 +74,8 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
                            help="a further vlm_decider parameter (YAML value); repeat")
     decisions.add_argument("--params", type=Path, default=CONFIG_DIR / "sim.yaml",
                            help="parameter file whose vlm_decider section applies (default: the closed loop's)")
+    decisions.add_argument("--records", choices=("all", "decisions", "checks"), default="all",
+                           help="score every record, only the decisions, or only the target checks")
     decisions.add_argument("--limit", type=int, help="score N records spread evenly over the folder's episodes")
     decisions.add_argument("--out", type=Path, help="also write the report as JSON")
     decisions.set_defaults(run=run_decisions)
@@ -149,6 +151,8 @@ def run_decisions(args: argparse.Namespace) -> int:
         config, base_seed = decider_config(args.params, overrides)
         backend = make_backend(config)
         rows = load_traces(args.traces)
+        if args.records != "all":
+            rows = rows.filter(lambda row: row["check"] == (args.records == "checks"))
         if args.limit is not None and args.limit < len(rows):
             rows = rows.select(sorted({i * len(rows) // args.limit for i in range(args.limit)}))
         report = decision_agreement(rows, backend, base_seed)

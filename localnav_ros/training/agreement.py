@@ -81,8 +81,8 @@ class AgreementReport:
 
     @property
     def exact_rate(self) -> float:
-        """Share of records answered with the teacher's action and argument."""
-        return self.exact / self.records
+        """Share of records answered with the teacher's action and argument (0 without decisions)."""
+        return self.exact / self.records if self.records else 0.0
 
     def constant_baseline(self) -> tuple[str, int]:
         """The argument-free action that, answered every time, would score most, and its score.
@@ -167,8 +167,8 @@ def decision_agreement(rows: Iterable[Mapping[str, Any]], backend: Backend, base
         if scored % PROGRESS_EVERY == 0:
             logger.info("%d records scored, %d exact, %.1f s a decision", scored, sum(exact.values()), seconds / scored)
     records = sum(teacher.values())
-    if not records:
-        raise TrainingError("no records to score; pass a trace folder that holds decisions")
+    if not records and not any(checks.values()):
+        raise TrainingError("no records to score; pass a trace folder that holds decisions or target checks")
     return AgreementReport(
         records=records,
         homes=len(homes),
@@ -176,31 +176,35 @@ def decision_agreement(rows: Iterable[Mapping[str, Any]], backend: Backend, base
         exact=sum(exact.values()),
         by_teacher_action={a: ActionAgreement(teacher[a], same[a], exact[a]) for a in ACTIONS if teacher[a]},
         answered={a: answered[a] for a in (*ACTIONS, "invalid") if answered[a]},
-        generated_tokens=tokens / records,
-        seconds_per_decision=seconds / records,
+        generated_tokens=tokens / records if records else 0.0,
+        seconds_per_decision=seconds / records if records else 0.0,
         checks={teacher_said: dict(counts) for teacher_said, counts in checks.items() if counts},
     )
 
 
 def agreement_table(report: AgreementReport) -> str:
-    """Markdown: one row per teacher action, then the total, and the student's action mix."""
-    lines = [
-        "| teacher action | records | student same action | student exact |",
-        "|---|---:|---:|---:|",
-    ]
-    for action, row in report.by_teacher_action.items():
-        lines.append(f"| {action} | {row.records} | {row.same_action} | {row.exact} |")
-    same_total = sum(row.same_action for row in report.by_teacher_action.values())
-    lines.append(f"| **all** | {report.records} | {same_total} | {report.exact} ({100 * report.exact_rate:.1f}%) |")
-    mix = ", ".join(f"{action} {count}" for action, count in report.answered.items())
-    constant, constant_exact = report.constant_baseline()
-    lines += [
-        "",
-        f"{report.records} records from {report.homes} homes; valid answers {report.valid}; student answered: {mix}.",
-        f"Answering {constant}() every time would score {constant_exact} "
-        f"({100 * constant_exact / report.records:.1f}%).",
-        f"{report.generated_tokens:.1f} generated tokens and {report.seconds_per_decision:.2f} s per decision.",
-    ]
+    """Markdown: one row per teacher action, then the total, and the student's action mix; then the
+    target checks by the teacher's answer."""
+    lines = []
+    if report.records:
+        lines += [
+            "| teacher action | records | student same action | student exact |",
+            "|---|---:|---:|---:|",
+        ]
+        for action, row in report.by_teacher_action.items():
+            lines.append(f"| {action} | {row.records} | {row.same_action} | {row.exact} |")
+        same_total = sum(row.same_action for row in report.by_teacher_action.values())
+        lines.append(f"| **all** | {report.records} | {same_total} | {report.exact} ({100 * report.exact_rate:.1f}%) |")
+        mix = ", ".join(f"{action} {count}" for action, count in report.answered.items())
+        constant, constant_exact = report.constant_baseline()
+        lines += [
+            "",
+            f"{report.records} records from {report.homes} homes; valid answers {report.valid}; "
+            f"student answered: {mix}.",
+            f"Answering {constant}() every time would score {constant_exact} "
+            f"({100 * constant_exact / report.records:.1f}%).",
+            f"{report.generated_tokens:.1f} generated tokens and {report.seconds_per_decision:.2f} s per decision.",
+        ]
     for teacher_said, counts in report.checks.items():
         answers = ", ".join(f"{said} {count}" for said, count in sorted(counts.items()))
         lines.append(f"Target checks the teacher answered {teacher_said}: {sum(counts.values())}; "

@@ -41,9 +41,9 @@ from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Any
 
-from localnav_ros.decider.parser import parse_answer
+from localnav_ros.decider.parser import parse_answer, parse_check
 from localnav_ros.training.errors import TrainingError
-from localnav_ros.vocab import ACTIONS
+from localnav_ros.vocab import ACTIONS, CHECK_ANSWERS
 
 __all__ = [
     "TRACES_FILE",
@@ -229,26 +229,29 @@ def split_by_home(dataset: Any, validation_fraction: float = 0.1, seed: int = 0)
 
 
 def repeat_by_action(dataset: Any, repeats: Mapping[str, int]) -> Any:
-    """The records, each one whose answer's action has a count k in `repeats` present k times.
+    """The records, each one whose answer's action (a target check's yes or no) has a count k in
+    `repeats` present k times.
 
     Why: the teacher's action mix is skewed (find_new_rooms() the commonest, navigate() and
     done() the rarest), and a small student learns that mix long before it reads the prompt,
     while navigate() to a listed goal and done() beside it are what ObjectNav success needs.
-    Repeating the rare actions reweights the loss without new traces. Apply it to the training
-    split only, so validation keeps the mix the agent meets. Answers that do not parse appear once.
+    Repeating the rare actions reweights the loss without new traces; so does repeating the yes
+    of target checks, which counterfactual checks outnumber. Apply it to the training split
+    only, so validation keeps the mix the agent meets. Answers that do not parse appear once.
 
     Raises:
         TrainingError: for an action the decider does not have, or a count below 1.
     """
-    unknown = sorted(set(repeats) - set(ACTIONS))
+    unknown = sorted(set(repeats) - set(ACTIONS) - set(CHECK_ANSWERS))
     if unknown:
-        raise TrainingError(f"action_repeats names {unknown}; the actions are {list(ACTIONS)}")
+        raise TrainingError(f"action_repeats names {unknown}; the actions are {[*ACTIONS, *CHECK_ANSWERS]}")
     low = {action: count for action, count in repeats.items() if int(count) < 1}
     if low:
         raise TrainingError(f"action_repeats counts must be at least 1, got {low}")
     indices: list[int] = []
     for index, row in enumerate(dataset):
-        answer = parse_answer(row["response_text"], row["valid_object_ids"], row["valid_room_ids"])
+        answer = (parse_check(row["response_text"]) if row["check"] else
+                  parse_answer(row["response_text"], row["valid_object_ids"], row["valid_room_ids"]))
         indices.extend([index] * (int(repeats.get(answer.action, 1)) if answer.valid else 1))
     logger.info("action_repeats %s: %d records become %d", dict(repeats), len(dataset), len(indices))
     return dataset.select(indices)

@@ -106,5 +106,8 @@ def test_target_checks_are_scored_apart_by_the_teachers_yes_or_no(held_out):
     assert report.checks == {"yes": {"yes": 1, "no": 1}, "no": {"no": 1}}
     table = agreement_table(report)
     assert "Target checks the teacher answered yes: 2; student answered no 1, yes 1." in table
+    only_checks = decision_agreement(rows[4:], TeacherBackend())
+    assert (only_checks.records, only_checks.checks) == (0, report.checks)
+    assert agreement_table(only_checks).startswith("Target checks the teacher answered yes: 2;")
     with pytest.raises(TrainingError, match="not yes or no"):
         decision_agreement([{**rows[-1], "response_text": "maybe"}], TeacherBackend())

@@ -136,6 +136,15 @@ def test_action_repeats_multiply_the_named_actions_and_leave_the_rest_once(tmp_p
     assert counts == {answers[0]: 6, answers[1]: 2, answers[2]: 4, answers[3]: 2}  # two homes each
 
 
+def test_a_checks_yes_repeats_like_an_action_and_a_decision_that_says_yes_does_not(tmp_path):
+    folder = tmp_path / "traces"
+    answers = ["yes", "no", _answer("done()")]
+    records = [replace(r, response_text=answers[r.step], check=r.step < 2) for r in make_records(folder, homes=1, steps=3)]
+    write_traces(records, folder)
+    repeated = repeat_by_action(load_traces(folder), {"yes": 3})
+    assert list(repeated["response_text"]) == ["yes", "yes", "yes", "no", answers[2]]
+
+
 @pytest.mark.parametrize("repeats, message", [({"fly": 2}, "names \\['fly'\\]"), ({"done": 0}, "at least 1")])
 def test_action_repeats_refuse_unknown_actions_and_counts_below_one(trace_folder, repeats, message):
     with pytest.raises(TrainingError, match=message):
