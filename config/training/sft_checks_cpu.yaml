@@ -13,7 +13,7 @@ lora:
   target_modules: all-linear
 init_adapter: runs/sft-shipped
 records: checks
-action_repeats: {yes: 3}
+action_repeats: {"yes": 3}        # quoted: YAML reads a bare yes as true
 learning_rate: 1.0e-4
 max_steps: 150
 batch_size: 1

@@ -242,9 +242,11 @@ def repeat_by_action(dataset: Any, repeats: Mapping[str, int]) -> Any:
     Raises:
         TrainingError: for an action the decider does not have, or a count below 1.
     """
-    unknown = sorted(set(repeats) - set(ACTIONS) - set(CHECK_ANSWERS))
+    unknown = sorted(set(repeats) - set(ACTIONS) - set(CHECK_ANSWERS), key=str)
     if unknown:
-        raise TrainingError(f"action_repeats names {unknown}; the actions are {[*ACTIONS, *CHECK_ANSWERS]}")
+        hint = "; quote yes and no in YAML, which reads them as true and false" if any(
+            isinstance(key, bool) for key in unknown) else ""
+        raise TrainingError(f"action_repeats names {unknown}; the actions are {[*ACTIONS, *CHECK_ANSWERS]}{hint}")
     low = {action: count for action, count in repeats.items() if int(count) < 1}
     if low:
         raise TrainingError(f"action_repeats counts must be at least 1, got {low}")

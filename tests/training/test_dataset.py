@@ -145,7 +145,8 @@ def test_a_checks_yes_repeats_like_an_action_and_a_decision_that_says_yes_does_n
     assert list(repeated["response_text"]) == ["yes", "yes", "yes", "no", answers[2]]
 
 
-@pytest.mark.parametrize("repeats, message", [({"fly": 2}, "names \\['fly'\\]"), ({"done": 0}, "at least 1")])
+@pytest.mark.parametrize("repeats, message", [({"fly": 2}, "names \\['fly'\\]"), ({"done": 0}, "at least 1"),
+                                              ({True: 3}, "quote yes and no in YAML")])
 def test_action_repeats_refuse_unknown_actions_and_counts_below_one(trace_folder, repeats, message):
     with pytest.raises(TrainingError, match=message):
         repeat_by_action(load_traces(trace_folder), repeats)
