@@ -3,7 +3,8 @@
 # traces made with counterfactual checks (`localnav train traces --check-negatives 3`), each
 # teacher yes three times against the three counterfactuals (mostly no) beside it.
 # init_adapter is the shipped adapter as a peft folder: `localnav train import-adapter --out runs/sft-shipped`.
-# The rest is sft_cpu.yaml's, at half its learning rate: the shared weights also decide the actions.
+# The rest is sft_cpu.yaml's, with 600 steps (about 1.5 passes over the checks; 150 steps at 1e-4 moved the
+# val checks' answers little, session 29) and a checkpoint every 150 to choose from on val.
 base_model: embedded
 vision: false
 lora:
@@ -14,8 +15,8 @@ lora:
 init_adapter: runs/sft-shipped
 records: checks
 action_repeats: {"yes": 3}        # quoted: YAML reads a bare yes as true
-learning_rate: 1.0e-4
-max_steps: 150
+learning_rate: 2.0e-4
+max_steps: 600
 batch_size: 1
 grad_accum: 2
 max_length: 1024
@@ -24,6 +25,6 @@ seed: 0
 dtype: float32
 use_cpu: true
 gradient_checkpointing: false
-save_steps: 50
+save_steps: 150
 logging_steps: 10
 validation_fraction: 0.1
