@@ -30,6 +30,20 @@ def test_cpu_sft_profile_trains_the_embedded_model_on_the_cpu():
     assert config.lora.rank == 16
 
 
+def test_the_checks_profile_trains_the_checks_alone_from_the_shipped_adapter_with_yes_repeated():
+    config = config_from_yaml(SftConfig, CONFIG_DIR / "sft_checks_cpu.yaml")
+    assert (config.records, config.init_adapter, config.action_repeats) == ("checks", "runs/sft-shipped", {"yes": 3})
+    with pytest.raises(TrainingError, match="records 'decision'"):
+        SftConfig(records="decision")
+
+
+def test_sft_on_the_checks_of_traces_without_any_refuses_before_loading_a_model(trace_folder, tmp_path):
+    from localnav_ros.training.stages import sft_stage
+
+    with pytest.raises(TrainingError, match="hold no target checks"):
+        sft_stage(SftConfig(records="checks"), [trace_folder], tmp_path / "out", tmp_path / "cache")
+
+
 def test_rl_profiles_hold_the_paper_grpo_settings():
     for name in ("rl_paper.yaml", "rl_cpu.yaml"):
         config = config_from_yaml(GrpoConfig, CONFIG_DIR / name)
