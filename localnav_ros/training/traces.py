@@ -16,9 +16,9 @@ are the states the student's own mistakes lead to, which teacher traces never re
 manifest.json (TraceManifest): backend, decider_parameters, split, seed (episode selection and
 run seed), episodes_per_home, home_seeds, episodes_requested, episodes_run,
 successful_episodes, failed_episodes, success_rate, decisions_kept, dropped (reason -> count),
-episodes (per episode: episode_id, home_id, goal, success, decisions, counterfactual_checks, kept), relabelled
-(answers are the teacher's), check_negatives (counterfactual checks asked at each target check,
-outcome "counterfactual"), revision, wall_seconds.
+episodes (per episode: episode_id, home_id, goal, success, decisions, counterfactual_checks,
+kept), relabelled (answers are the teacher's), check_negatives (counterfactual checks asked at
+each target check, outcome "counterfactual"; training.check_negatives), revision, wall_seconds.
 """
 
 from __future__ import annotations
@@ -129,9 +129,10 @@ def episode_records(
     A failed episode's decisions, invalid answers and prompts whose image cannot be converted
     are left out and counted in dropped; step is the decision's index within the episode
     (gaps mark what was left out), and a counterfactual check's the step of the check it came
-    with (its images are named by its request id's suffix). With a teacher (a backend with decide()), every prompt is
-    kept, whatever the episode's result and the decider's answer, with the teacher's answer as
-    the response and "relabelled" as the outcome; a teacher answer that is not valid is dropped.
+    with (its images are named by its request id's suffix). With a teacher (a backend with
+    decide()), every prompt is kept, whatever the episode's result and the decider's answer,
+    with the teacher's answer as the response and "relabelled" as the outcome; a teacher answer
+    that is not valid is dropped. Counterfactual checks keep the teacher's answer they came with.
     """
     from localnav_ros.adapters.prompt_io import decision_input
     from localnav_ros.msgs import MsgError

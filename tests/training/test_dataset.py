@@ -139,7 +139,8 @@ def test_action_repeats_multiply_the_named_actions_and_leave_the_rest_once(tmp_p
 def test_a_checks_yes_repeats_like_an_action_and_a_decision_that_says_yes_does_not(tmp_path):
     folder = tmp_path / "traces"
     answers = ["yes", "no", _answer("done()")]
-    records = [replace(r, response_text=answers[r.step], check=r.step < 2) for r in make_records(folder, homes=1, steps=3)]
+    records = [replace(r, response_text=answers[r.step], check=r.step < 2)
+               for r in make_records(folder, homes=1, steps=3)]
     write_traces(records, folder)
     repeated = repeat_by_action(load_traces(folder), {"yes": 3})
     assert list(repeated["response_text"]) == ["yes", "yes", "yes", "no", answers[2]]
