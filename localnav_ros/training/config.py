@@ -87,7 +87,8 @@ class SftConfig:
             appears (others once; validation unchanged), e.g. {navigate: 3, done: 2} against a
             find_new_rooms()-heavy mix (dataset.repeat_by_action).
         records: What to train on, training and validation alike: "all" the records, or only the
-            target "checks" (their yes or no), to teach the check without training the decisions again.
+            target "checks" (their yes or no). The LoRA weights are shared, so checks alone still
+            move the decisions (config/training/README.md, session 29).
     """
 
     base_model: str = EMBEDDED_MODEL
