@@ -16,14 +16,13 @@ from pathlib import Path
 
 import numpy as np
 
+from localnav_ros.adapters.prompt_io import prompt_message
 from localnav_ros.geometry import R_BODY_OPTICAL, make_transform
 from localnav_ros.msgs import (
     MsgError,
     depth_to_metres,
     header,
     image_to_rgb,
-    make,
-    numpy_to_image,
     pose_msg_to_matrix,
     stamp_to_ns,
 )
@@ -166,18 +165,12 @@ class PromptComposerNode(Node):
             self._drop("prompt_failed", exc)
             return
         stamp = header(self.get_clock().now().nanoseconds, self.map_frame)
-        images = {name: numpy_to_image(array, "rgb8", stamp) if array is not None else make("sensor_msgs/msg/Image")
-                  for name, array in (("image", prompt.image), ("panorama", prompt.panorama))}
-        self.prompt_pub.publish(make(
-            "localnav_msgs/msg/Prompt", header=stamp, request_id=msg.request_id, task_id=msg.task_id,
-            goal_text=prompt.goal, style=prompt.style.value, text=prompt.text, **images,
-            valid_object_ids=np.asarray(prompt.valid_object_ids, dtype=np.uint32),
-            valid_room_ids=np.asarray(prompt.valid_room_ids, dtype=np.uint32), check=bool(msg.check),
-        ))
+        out = prompt_message(prompt, stamp, msg.request_id, msg.task_id, bool(msg.check))
+        self.prompt_pub.publish(out)
         if prompt.image is not None:
-            self.marks_pub.publish(images["image"])
+            self.marks_pub.publish(out.image)
         if prompt.panorama is not None:
-            self.panorama_pub.publish(images["panorama"])
+            self.panorama_pub.publish(out.panorama)
         self.published += 1
 
 

@@ -21,8 +21,8 @@ from typing import Any
 
 import numpy as np
 
-from localnav_ros.adapters.prompt_io import decision_input, decision_message
-from localnav_ros.msgs import header, make, numpy_to_image
+from localnav_ros.adapters.prompt_io import decision_input, decision_message, prompt_message
+from localnav_ros.msgs import header
 from localnav_ros.scene_graph.types import SceneGraph
 
 __all__ = ["CheckNegatives", "counterfactual_request_id", "other_objects"]
@@ -79,19 +79,7 @@ class CheckNegatives:
             moved = tuple(float(v) for v in np.asarray(stable.objects[other_id].position_m, dtype=float) + offset)
             prompt = copy.deepcopy(node.composer).compose_check(replace(graph, agent_position_m=moved), msg.goal_text,
                                                                other_id, frame=node.frames.latest())
-            prompt_msg = self._message(msg, prompt, counterfactual_request_id(msg.request_id, k))
+            prompt_msg = prompt_message(prompt, header(0, msg.header.frame_id),
+                                        counterfactual_request_id(msg.request_id, k), msg.task_id, True)
             result = self.teacher.decide(decision_input(prompt_msg, seed=0))
             self.sink(prompt_msg, decision_message(result, prompt_msg, 0))
-
-    @staticmethod
-    def _message(real: Any, prompt: Any, request_id: str) -> Any:
-        """A localnav_msgs/Prompt like the real check's, for the composed counterfactual."""
-        image = numpy_to_image(prompt.image, "rgb8", real.header) if prompt.image is not None else make(
-            "sensor_msgs/msg/Image")
-        return make(
-            "localnav_msgs/msg/Prompt", header=header(0, real.header.frame_id), request_id=request_id,
-            task_id=real.task_id, goal_text=prompt.goal, style=prompt.style.value, text=prompt.text, image=image,
-            panorama=make("sensor_msgs/msg/Image"),
-            valid_object_ids=np.asarray(prompt.valid_object_ids, dtype=np.uint32),
-            valid_room_ids=np.asarray(prompt.valid_room_ids, dtype=np.uint32), check=True,
-        )
