@@ -10,11 +10,14 @@ the KV cache before each prompt. A handler that kept the cache would save little
 user turn puts the images first (chat.build_messages, as the paper's prompt does) and every
 decision brings a new set-of-marks frame, so everything after the chat template's few opening
 tokens changes anyway. Token counts and times come from llama.cpp's own perf counters.
+A check adapter of its own (check_lora_path) is loaded beside the decisions' and set on the
+context for the target checks only.
 """
 
 from __future__ import annotations
 
 import contextlib
+import ctypes
 import logging
 from collections.abc import Iterator
 from typing import Any
@@ -23,7 +26,7 @@ from localnav_ros.decider.chat import build_messages
 from localnav_ros.decider.config import LlamaCppConfig, SamplingConfig
 from localnav_ros.decider.errors import DeciderError
 from localnav_ros.decider.grammar import ResponseFormat, ResponseGrammar, build_grammar, grammar_for
-from localnav_ros.decider.llama_loading import load_llama
+from localnav_ros.decider.llama_loading import load_check_adapter, load_llama
 from localnav_ros.decider.types import DecisionInput, DecisionResult, result_from_text
 
 __all__ = ["LlamaCppBackend", "models_kept_loaded"]
@@ -32,8 +35,8 @@ logger = logging.getLogger(__name__)
 
 BACKEND_NAME = "llama_cpp"
 
-# Models loaded inside models_kept_loaded(), by configuration, for the rest of the process.
-_KEPT: dict[LlamaCppConfig, Any] = {}
+# Models (and check adapters) loaded inside models_kept_loaded(), by configuration, for the rest of the process.
+_KEPT: dict[LlamaCppConfig, tuple[Any, Any]] = {}
 _keeping = False
 
 
@@ -76,11 +79,13 @@ class LlamaCppBackend:
         self._config = config
         self._sampling = sampling
         self._response = response
-        self._llm = _KEPT.get(config) if _keeping else None
-        if self._llm is None:
-            self._llm = load_llama(config)
+        kept = _KEPT.get(config) if _keeping else None
+        if kept is None:
+            kept = _load(config)
         else:
-            self._llm.reset()
+            kept[0].reset()
+        self._llm, self._check_adapter = kept
+        self._holds_check_adapter: bool | None = None  # unknown: a kept model may hold either
         template = self._llm.metadata.get("tokenizer.chat_template", "")
         if not template:
             self._llm.close()
@@ -89,7 +94,7 @@ class LlamaCppBackend:
                 "use an instruct/chat GGUF or one converted with its template"
             )
         if _keeping:
-            _KEPT[config] = self._llm
+            _KEPT[config] = kept
         self._formatter = llama_cpp.llama_chat_format.Jinja2ChatFormatter(
             template=template,
             eos_token=self._token_text(self._llm.token_eos()),
@@ -124,7 +129,7 @@ class LlamaCppBackend:
 
     def close(self) -> None:
         """Free the model and its context (not one kept loaded by models_kept_loaded)."""
-        if _KEPT.get(self._config) is not self._llm:
+        if _KEPT.get(self._config, (None,))[0] is not self._llm:
             self._llm.close()
 
     def _sampling_kwargs(self, inp: DecisionInput, grammar: ResponseGrammar) -> dict[str, Any]:
@@ -148,6 +153,7 @@ class LlamaCppBackend:
             DeciderError: when the prompt plus the answer budget exceeds n_ctx.
         """
         grammar = grammar_for(inp, self._response)
+        self._select_adapter(inp.check)
         self._lib.llama_perf_context_reset(self._llm.ctx)
         if self._sees_images and inp.images_rgb():
             raw_text, prompt_tokens, generated_tokens = self._decide_with_images(inp, grammar)
@@ -165,6 +171,22 @@ class LlamaCppBackend:
             generation_seconds=perf.t_eval_ms / 1000.0,
             cached_prompt_tokens=cached,
         )
+
+    def _select_adapter(self, check: bool) -> None:
+        """Set the check adapter on the context for a check, the decisions' for a decision.
+
+        The KV cache was computed with the other adapter's weights, so a change empties it.
+        """
+        if self._check_adapter is None or self._holds_check_adapter is check:
+            return
+        adapter = self._check_adapter if check else self._llm._lora_adapter
+        count = 0 if adapter is None else 1
+        adapters = (self._lib.llama_adapter_lora_p_ctypes * count)(*([adapter] if count else []))
+        scales = (ctypes.c_float * count)(*([self._config.lora_scale] if count else []))
+        if self._lib.llama_set_adapters_lora(self._llm.ctx, adapters, count, scales):
+            raise DeciderError(f"llama.cpp could not set the {'check' if check else 'decision'} LoRA adapter")
+        self._llm.reset()
+        self._holds_check_adapter = check
 
     def _check_fits(self, prompt_tokens: int, grammar: ResponseGrammar) -> None:
         if prompt_tokens + grammar.max_tokens > self._llm.n_ctx():
@@ -198,3 +220,13 @@ class LlamaCppBackend:
         usage = completion["usage"]
         content = completion["choices"][0]["message"]["content"] or ""
         return content, usage["prompt_tokens"], usage["completion_tokens"]
+
+
+def _load(config: LlamaCppConfig) -> tuple[Any, Any]:
+    """The model of `config` and its check adapter (None without one)."""
+    llm = load_llama(config)
+    try:
+        return llm, load_check_adapter(llm, config)
+    except DeciderError:
+        llm.close()
+        raise

@@ -31,7 +31,7 @@ from localnav_ros.decider.config import EMBEDDED_ADAPTER, LlamaCppConfig
 from localnav_ros.decider.errors import DeciderError
 
 __all__ = ["EMBEDDED_ADAPTER_PATH", "GGUFTable", "adapter_path", "check_gguf_file", "check_lora_fits",
-           "default_model_path", "load_llama", "model_params_patch"]
+           "default_model_path", "load_check_adapter", "load_llama", "model_params_patch"]
 
 # The best SFT student of the training pipeline (config/training/README.md, "The shipped adapter").
 EMBEDDED_ADAPTER_PATH = Path(__file__).resolve().parent / "adapters" / "smollm2-135m-localnav-sft.gguf"
@@ -465,3 +465,24 @@ def load_llama(config: LlamaCppConfig) -> Any:
         _offload_summary(llama_cpp, gpu_offload, n_gpu_layers, model, config.flash_attn),
     )
     return llm
+
+
+def load_check_adapter(llm: Any, config: LlamaCppConfig) -> Any | None:
+    """The adapter of the target checks (check_lora_path) loaded on `llm`'s model, or None for none.
+
+    It is freed with `llm`. The context keeps the decisions' adapter; the backend swaps them.
+
+    Raises:
+        DeciderError: for a missing, corrupt or truncated file, or one that does not fit the model.
+    """
+    if not config.check_lora_path:
+        return None
+    llama_cpp = _import_llama_cpp()
+    path = Path(config.check_lora_path)
+    check_lora_fits(check_gguf_file(path, "check LoRA adapter"), check_gguf_file(Path(llm.model_path), "model"))
+    adapter = llama_cpp.llama_adapter_lora_init(llm.model, str(path).encode("utf-8"))
+    if adapter is None:
+        raise DeciderError(f"llama.cpp could not load the check LoRA adapter {path}; re-export it")
+    llm._stack.callback(llama_cpp.llama_adapter_lora_free, adapter)  # freed before the model, as Llama's own
+    logger.info("loaded check adapter %s", path.name)
+    return adapter

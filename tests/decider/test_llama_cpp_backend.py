@@ -233,3 +233,43 @@ def test_a_target_check_gets_yes_or_no_from_the_model(backend):
         result = backend.decide(DecisionInput(text=text, valid_object_ids=frozenset({12}), seed=seed, check=True))
         assert result.valid and result.raw_text in ("yes", "no") and result.action == result.raw_text
         assert result.generated_tokens <= 2
+
+
+def _check_answers(backend, seeds=range(1, 9)) -> list[str]:
+    from localnav_ros.prompting.check import CheckConfig, check_text
+
+    sofa = ObjectNode(12, "sofa", (1.0, 0.0, 0.4), (0.5, -0.4, 0.0), (1.5, 0.4, 0.8), room_id=2)
+    graph = SceneGraph(objects={12: sofa},
+                       rooms={2: RoomNode(2, (0.0, 0.0, 0.0), "living room")}, agent_position_m=(0.0, 0.0, 0.0))
+    text = check_text(graph, 12, "a bed", CheckConfig())
+    inputs = [DecisionInput(text=text, valid_object_ids=frozenset({12}), seed=seed, check=True) for seed in seeds]
+    return [backend.decide(inp).raw_text for inp in inputs]
+
+
+@pytest.mark.slow
+def test_a_check_adapter_answers_the_checks_and_leaves_the_decisions_to_the_other(backend, lora_adapter_path,
+                                                                                   episode_prompt):
+    decision = episode_prompt("a sofa", OBJECTS, ROOMS)
+    backend.reset()
+    expected_decision, untrained_checks = backend.decide(decision), _check_answers(backend)
+    adapted = _backend(lora_path=str(lora_adapter_path))
+    try:
+        adapted_checks = _check_answers(adapted)
+    finally:
+        adapted.close()
+    assert adapted_checks != untrained_checks  # the adapter moves the answers, or the test could not fail
+    both = _backend(check_lora_path=str(lora_adapter_path))  # decisions: the shipped adapter, as `backend`
+    try:
+        first = both.decide(decision)
+        checks = _check_answers(both)
+        after_the_checks = both.decide(decision)
+    finally:
+        both.close()
+    assert checks == adapted_checks
+    assert first.raw_text == after_the_checks.raw_text == expected_decision.raw_text
+    assert after_the_checks.cached_prompt_tokens == 0  # the swap back emptied the cache
+
+
+def test_a_check_adapter_that_does_not_fit_is_refused_at_start_up(tmp_path):
+    with pytest.raises(DeciderError, match="check LoRA adapter file .* does not exist"):
+        _backend(check_lora_path=str(tmp_path / "check.gguf"))
