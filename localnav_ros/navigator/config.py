@@ -60,7 +60,12 @@ class NavigatorConfig:
             object navigate() reached last ("is chair_O(15) a chair with a person on it?"); a "no",
             or a done() with no object reached since the last move, goes into the history and the
             search goes on. Half the failures of ObjectNav systems are stops at the wrong object.
-        max_checks: target checks (asked or refused) per task; the done() after the last one stands.
+        max_checks: target checks (asked or refused) on done() per task; the done() after the last
+            one stands.
+        check_on_arrival: ask the target check also when navigate() reaches an object not checked
+            before in the task, and end the task on a "yes" as done() would; a "no" goes into the
+            history as after done(). Where the decider rarely says done() but its check is good,
+            this stops it at the goal it walked to. Checks do not count as queries.
     """
 
     mode: NavigatorMode = NavigatorMode.ROBOT
@@ -83,6 +88,7 @@ class NavigatorConfig:
     odom_jump_m: float = 2.0
     check_before_done: bool = True
     max_checks: int = 2
+    check_on_arrival: bool = False
 
     def __post_init__(self) -> None:
         """Reject values the state machine cannot work with, naming the field and the fix."""

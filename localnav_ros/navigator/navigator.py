@@ -11,7 +11,9 @@ decider (DecisionRequest with the last outcome lines), turn its answer into poin
 arrival from odometry, and report each outcome back in the next request. Invalid or impossible
 answers are re-asked a bounded number of times, then a safe fallback acts without the decider.
 Before done() ends a task, a target check (check_before_done) asks the decider whether the object
-navigate() reached last is the goal; a "no" goes into the history and the search goes on.
+navigate() reached last is the goal; a "no" goes into the history and the search goes on. With
+check_on_arrival the same question follows every navigate() that reaches an object not checked
+before, and a "yes" ends the task as done() would.
 """
 
 from __future__ import annotations
@@ -62,8 +64,11 @@ class _Task:
     request_id: str = ""
     request_ns: int = 0
     checks: int = 0
+    arrival_checks: int = 0
+    checked_objects: set[int] = field(default_factory=set)
     at_object: int | None = None
     checking: int | None = None
+    checking_on_arrival: bool = False
 
 
 class Navigator:
@@ -260,15 +265,24 @@ class Navigator:
             logger.info("task %s: done() refused, no object reached since the last move", task.task_id)
             self._request(now_ns, out)
             return
-        task.checking = task.at_object
-        task.request_id, task.request_ns = check_request_id(task.task_id, task.checks), now_ns
+        self._ask_check(task.at_object, False, now_ns, out)
+
+    def _ask_check(self, object_id: int, on_arrival: bool, now_ns: int, out: list[NavigatorOutput]) -> None:
+        task = self._task
+        assert task is not None
+        task.arrival_checks += on_arrival
+        task.checked_objects.add(object_id)
+        task.checking, task.checking_on_arrival = object_id, on_arrival
+        task.request_id = check_request_id(task.task_id, task.checks + task.arrival_checks)
+        task.request_ns = now_ns
         self._state = NavState.DECIDING
         out.append(DecisionRequestOut(now_ns, task.request_id, task.task_id, task.goal_text,
                                       recent_lines(task.history, self.config.history_length),
-                                      check_object_id=task.checking))
+                                      check_object_id=object_id))
 
     def _checked(self, decision: DecisionIn, now_ns: int, out: list[NavigatorOutput]) -> None:
-        """The target check's answer: "no" goes on searching; "yes", or no usable answer, ends the task."""
+        """The target check's answer: "yes" ends the task, "no" goes on searching. Without a usable
+        answer a done() stands and a check on arrival goes on searching: neither was confirmed."""
         task = self._task
         assert task is not None and task.checking is not None
         object_id, task.checking = task.checking, None
@@ -280,8 +294,12 @@ class Navigator:
             self._request(now_ns, out)
             return
         if answer != "yes":
-            logger.warning("task %s: target check of O(%d) got no yes or no (%s); done() stands", task.task_id,
-                           object_id, decision.invalid_reason or repr(decision.action))
+            logger.warning("task %s: target check of O(%d) got no yes or no (%s); %s", task.task_id, object_id,
+                           decision.invalid_reason or repr(decision.action),
+                           "the search goes on" if task.checking_on_arrival else "done() stands")
+            if task.checking_on_arrival:
+                self._request(now_ns, out)
+                return
         self._accept_done(now_ns, out)
 
     def _accept_done(self, now_ns: int, out: list[NavigatorOutput]) -> None:
@@ -327,7 +345,7 @@ class Navigator:
         distance_m = self._distance_m - task.start_distance_m
         lines = tuple(h.line() if isinstance(h, HistoryEntry) else h for h in task.history)
         self.results.append(TaskResult(task.task_id, task.goal_text, succeeded, reason, task.queries, task.repeats,
-                                       distance_m, task.start_ns, now_ns, lines, task.checks))
+                                       distance_m, task.start_ns, now_ns, lines, task.checks + task.arrival_checks))
         logger.info("task %s %s (%s) after %d queries, %.1f m", task.task_id,
                     "ended" if succeeded else "failed", reason, task.queries, distance_m)
         self._action = None
@@ -397,6 +415,10 @@ class Navigator:
             # until told otherwise: a goal where the robot stands holds it still while the decider thinks.
             out.append(PointGoalOut(now_ns, PoseGoal(*self._pose)))
         self._action = None
+        if (self.config.check_on_arrival and entry.outcome is Outcome.REACHED and action.name == "navigate"
+                and action.target not in task.checked_objects):
+            self._ask_check(action.target, True, now_ns, out)
+            return
         self._request(now_ns, out)
 
     # -- helpers --------------------------------------------------------------------------------

@@ -534,6 +534,51 @@ def test_done_before_reaching_any_object_is_refused_and_moving_away_forgets_the_
     assert run.last(DecisionRequestOut).check_object_id is None and not run.nav.results
 
 
+def test_with_check_on_arrival_reaching_an_object_asks_the_check_and_yes_ends_the_task():
+    run = Run(NavigatorConfig(check_on_arrival=True))
+    run.decide("navigate", "12")
+    run.arrive()
+    check = run.last(DecisionRequestOut)
+    assert (check.request_id, check.check_object_id, check.history) == ("t1-check1", 12, ("navigate(O(12)): reached",))
+    run.decide("yes")
+    result = run.nav.results[0]
+    assert (result.succeeded, result.queries, result.checks) == (True, 1, 1)
+    assert result.history[-1] == "done(): reached"
+
+
+def test_a_no_on_arrival_goes_on_searching_and_that_object_is_not_asked_about_again():
+    run = Run(NavigatorConfig(check_on_arrival=True))
+    run.decide("navigate", "12")
+    run.arrive()
+    run.decide("no")
+    request = run.last(DecisionRequestOut)
+    assert (request.request_id, request.check_object_id) == ("t1-2", None)
+    assert request.history[-1] == "done(): rejected (O(12) is not the goal)"
+    run.decide("navigate", "7")
+    run.arrive()
+    assert run.last(DecisionRequestOut).request_id == "t1-check2"  # a new object: asked
+    run.decide("no")
+    run.decide("navigate", "12")
+    run.arrive()
+    request = run.last(DecisionRequestOut)
+    assert (request.request_id, request.check_object_id) == ("t1-4", None)  # checked before: not asked again
+    run.decide("done")  # the done() check still asks, and a yes there ends the task
+    assert run.last(DecisionRequestOut).request_id == "t1-check3"
+    run.decide("yes")
+    assert [(r.succeeded, r.checks, r.queries) for r in run.nav.results] == [(True, 3, 4)]
+
+
+def test_an_arrival_check_without_an_answer_goes_on_searching():
+    run = Run(NavigatorConfig(check_on_arrival=True, decision_timeout_s=5.0))
+    run.decide("navigate", "12")
+    run.arrive()
+    run.advance(6.0)
+    run.feed(run.nav.tick(run.now))
+    request = run.last(DecisionRequestOut)
+    assert (request.request_id, request.check_object_id, run.nav.results) == ("t1-2", None, [])
+    assert request.history == ("navigate(O(12)): reached",)
+
+
 def test_without_the_check_done_ends_the_task_at_once():
     run = Run(NavigatorConfig(check_before_done=False))
     run.decide("done")
