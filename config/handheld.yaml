@@ -37,7 +37,7 @@ vlm_decider:
     llama_cpp:
       model_path: ""                       # "" = embedded SmolLM2-135M; launch model_path:=/models/vlm/model.gguf
       lora_path: embedded                  # the SFT adapter shipped for it (none on another model); "" = untrained
-      check_lora_path: ""                  # a LoRA adapter GGUF for the target checks alone; "" = lora_path's
+      check_lora_path: embedded            # the check adapter shipped beside it (with lora_path embedded); "" = lora_path's
       mmproj_path: ""
       n_ctx: 4096
       n_gpu_layers: -1                     # all layers on the Orin's GPU (the Jetson image's llama.cpp has CUDA); 0 = CPU
@@ -51,4 +51,4 @@ navigator:
     max_queries: 25
     check_before_done: true                # ask the decider yes/no about the object before done() ends a task
     max_checks: 2                          # done() checks (asked or refused) per task; the done() after them stands
-    check_on_arrival: false                # also check each object navigate() reaches; a yes ends the task
+    check_on_arrival: true                 # also check each object navigate() reaches; a yes ends the task

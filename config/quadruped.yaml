@@ -40,7 +40,7 @@ navigator:
     goal_tolerance_m: 0.75                 # the SRU planner's tolerance, so both agree on arrival
     check_before_done: true                # ask the decider yes/no about the object before done() ends a task
     max_checks: 2                          # done() checks (asked or refused) per task; the done() after them stands
-    check_on_arrival: false                # also check each object navigate() reaches; a yes ends the task
+    check_on_arrival: true                 # also check each object navigate() reaches; a yes ends the task
 sru_planner:
   ros__parameters:
     platform: quadruped

@@ -75,16 +75,17 @@ ROWS = (
     Row("scripted teacher", (
         "{teacher[episodes]} held-out episodes ({teacher[started_at_goal]} more started at the goal and are left out): "
         "SR {teacher[success]}, SPL {teacher[spl]}, {teacher[queries]} queries an episode (target 0.8)",
-        "target check before done(): {teacher[checks]} questions an episode, done() away from the goal in "
-        "{teacher[false_stop]} of the episodes",
+        "target checks (on done() and on arrival): {teacher[checks]} questions an episode, done() away from the "
+        "goal in {teacher[false_stop]} of the episodes",
     )),
-    Row("embedded SmolLM2 + shipped SFT adapter", (
+    Row("embedded SmolLM2 + shipped SFT and check adapters", (
         "{embedded[episodes]} held-out episodes ({embedded[started_at_goal]} more started at the goal): "
         "SR {embedded[success]}, SPL {embedded[spl]}, {embedded[queries]} "
         "queries and {embedded[repeats]} repeats an episode, {embedded[generated_tokens_per_query]} generated tokens "
-        "a decision; the adapter was chosen on test episodes of an earlier draw",
-        "target check before done(): {embedded[checks]} questions an episode, done() away from the goal in "
-        "{embedded[false_stop]} of the episodes (target 0.10)",
+        "a decision; the SFT adapter was chosen on test episodes of an earlier draw, the check adapter and the "
+        "check on arrival on val episodes",
+        "target checks (on done() and on arrival): {embedded[checks]} questions an episode, done() away from the "
+        "goal in {embedded[false_stop]} of the episodes (target 0.10)",
     )),
     Row("soak replay", (
         "{soak[recorded_min]} recorded minutes looped: memory {soak[rss_first_mb]} MB on the first loop, "

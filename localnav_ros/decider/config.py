@@ -64,9 +64,11 @@ class LlamaCppConfig:
             on any other model_path, for which it was not trained.
         lora_scale: Adapter strength (of check_lora_path's too).
         check_lora_path: LoRA adapter GGUF for the target checks' yes/no questions in place of
-            lora_path; "" for lora_path's. One adapter's weights serve both tasks, so training it
-            on the checks moves the decisions too (config/training/README.md, session 29); a
-            check adapter of its own leaves them as they are. Switching adapters empties the KV
+            lora_path; "" for lora_path's. "embedded" is the check adapter shipped beside the
+            embedded student, used where lora_path is the shipped adapter (lora_path's
+            elsewhere). One adapter's weights serve both tasks, so training it on the checks
+            moves the decisions too (config/training/README.md, session 29); a check adapter of
+            its own leaves them as they are. Switching adapters empties the KV
             cache, so the decision after a check evaluates its prompt in full.
         mmproj_path: Optional multimodal projector GGUF; images are sent only with one.
         n_ctx: Context window in tokens (prompt plus answer).
@@ -88,7 +90,7 @@ class LlamaCppConfig:
     model_path: str = ""
     lora_path: str = EMBEDDED_ADAPTER
     lora_scale: float = 1.0
-    check_lora_path: str = ""
+    check_lora_path: str = EMBEDDED_ADAPTER
     mmproj_path: str = ""
     n_ctx: int = 4096
     n_threads: int = 0

@@ -30,11 +30,14 @@ from typing import Any
 from localnav_ros.decider.config import EMBEDDED_ADAPTER, LlamaCppConfig
 from localnav_ros.decider.errors import DeciderError
 
-__all__ = ["EMBEDDED_ADAPTER_PATH", "GGUFTable", "adapter_path", "check_gguf_file", "check_lora_fits",
-           "default_model_path", "load_check_adapter", "load_llama", "model_params_patch"]
+__all__ = ["EMBEDDED_ADAPTER_PATH", "EMBEDDED_CHECK_ADAPTER_PATH", "GGUFTable", "adapter_path", "check_adapter_path",
+           "check_gguf_file", "check_lora_fits", "default_model_path", "load_check_adapter", "load_llama",
+           "model_params_patch"]
 
 # The best SFT student of the training pipeline (config/training/README.md, "The shipped adapter").
 EMBEDDED_ADAPTER_PATH = Path(__file__).resolve().parent / "adapters" / "smollm2-135m-localnav-sft.gguf"
+# The embedded student's target-check adapter (config/training/README.md, "The check adapter").
+EMBEDDED_CHECK_ADAPTER_PATH = EMBEDDED_ADAPTER_PATH.with_name("smollm2-135m-localnav-check.gguf")
 
 logger = logging.getLogger(__name__)
 
@@ -108,6 +111,18 @@ def adapter_path(config: LlamaCppConfig) -> Path | None:
     if config.lora_path == EMBEDDED_ADAPTER:
         return None if config.model_path else EMBEDDED_ADAPTER_PATH
     return Path(config.lora_path) if config.lora_path else None
+
+
+def check_adapter_path(config: LlamaCppConfig) -> Path | None:
+    """The target checks' own LoRA adapter, or None when they use the decisions' (adapter_path).
+
+    "embedded" is the shipped check adapter where the decisions use the shipped adapter, and
+    none elsewhere: a run with another decision adapter (or none, the untrained row of an
+    ablation) answers the checks with that one, unless check_lora_path names a file.
+    """
+    if config.check_lora_path == EMBEDDED_ADAPTER:
+        return EMBEDDED_CHECK_ADAPTER_PATH if adapter_path(config) == EMBEDDED_ADAPTER_PATH else None
+    return Path(config.check_lora_path) if config.check_lora_path else None
 
 
 @dataclasses.dataclass(frozen=True)
@@ -475,10 +490,10 @@ def load_check_adapter(llm: Any, config: LlamaCppConfig) -> Any | None:
     Raises:
         DeciderError: for a missing, corrupt or truncated file, or one that does not fit the model.
     """
-    if not config.check_lora_path:
+    path = check_adapter_path(config)
+    if path is None:
         return None
     llama_cpp = _import_llama_cpp()
-    path = Path(config.check_lora_path)
     check_lora_fits(check_gguf_file(path, "check LoRA adapter"), check_gguf_file(Path(llm.model_path), "model"))
     adapter = llama_cpp.llama_adapter_lora_init(llm.model, str(path).encode("utf-8"))
     if adapter is None:

@@ -64,8 +64,10 @@ class NavigatorConfig:
             one stands.
         check_on_arrival: ask the target check also when navigate() reaches an object not checked
             before in the task, and end the task on a "yes" as done() would; a "no" goes into the
-            history as after done(). Where the decider rarely says done() but its check is good,
-            this stops it at the goal it walked to. Checks do not count as queries.
+            history as after done(). The embedded student rarely says done() at the goal it walked
+            to, and its check adapter answers better than it decides: with this on it found 10 of
+            12 val goals, 4 without (config/training/README.md, session 30). Checks do not count
+            as queries.
     """
 
     mode: NavigatorMode = NavigatorMode.ROBOT
@@ -88,7 +90,7 @@ class NavigatorConfig:
     odom_jump_m: float = 2.0
     check_before_done: bool = True
     max_checks: int = 2
-    check_on_arrival: bool = False
+    check_on_arrival: bool = True
 
     def __post_init__(self) -> None:
         """Reject values the state machine cannot work with, naming the field and the fix."""

@@ -67,7 +67,7 @@ class SimEpisodeEnv:
         if len(task.legs) != 1:
             raise TrainingError(f"task {task.task_id} has {len(task.legs)} goals; the environment runs one")
         self.home, self.episode = home, task.legs[0]
-        navigator = {"check_before_done": False, **config.navigator}
+        navigator = {"check_before_done": False, "check_on_arrival": False, **config.navigator}
         self.run = TaskRun(home, task, dataclasses.replace(config, external_decider=True, navigator=navigator))
         self.seed = config.seed
         self._prompt: Any = None

@@ -16,7 +16,12 @@ from localnav_ros.decider import (
 )
 from localnav_ros.decider.config import EMBEDDED_ADAPTER
 from localnav_ros.decider.llama_cpp_backend import models_kept_loaded
-from localnav_ros.decider.llama_loading import EMBEDDED_ADAPTER_PATH, adapter_path
+from localnav_ros.decider.llama_loading import (
+    EMBEDDED_ADAPTER_PATH,
+    EMBEDDED_CHECK_ADAPTER_PATH,
+    adapter_path,
+    check_adapter_path,
+)
 from localnav_ros.prompting import prompt_text
 from localnav_ros.scene_graph.types import ObjectNode, RoomNode, SceneGraph
 
@@ -197,6 +202,18 @@ def test_the_default_adapter_is_the_shipped_student_and_only_on_the_embedded_mod
     assert adapter_path(LlamaCppConfig(lora_path="/a/b.gguf")) == Path("/a/b.gguf")
 
 
+
+def test_the_shipped_check_adapter_goes_with_the_shipped_student_only():
+    assert check_adapter_path(LlamaCppConfig()) == EMBEDDED_CHECK_ADAPTER_PATH
+    assert EMBEDDED_CHECK_ADAPTER_PATH.is_file()
+    assert check_adapter_path(LlamaCppConfig(lora_path=str(EMBEDDED_ADAPTER_PATH))) == EMBEDDED_CHECK_ADAPTER_PATH
+    # another decision adapter, none (an ablation's untrained row) or another model: the checks use lora_path's
+    for other in (LlamaCppConfig(lora_path="/a/b.gguf"), LlamaCppConfig(lora_path=""),
+                  LlamaCppConfig(model_path="/models/vlm/model.gguf")):
+        assert check_adapter_path(other) is None
+    assert check_adapter_path(LlamaCppConfig(check_lora_path="")) is None
+    assert check_adapter_path(LlamaCppConfig(lora_path="", check_lora_path="/c.gguf")) == Path("/c.gguf")
+
 @pytest.mark.slow
 def test_the_shipped_student_answers_in_the_teachers_words_where_the_untrained_model_copies_the_format():
     graph = SceneGraph(stamp_ns=1)
@@ -247,24 +264,20 @@ def _check_answers(backend, seeds=range(1, 9)) -> list[str]:
 
 
 @pytest.mark.slow
-def test_a_check_adapter_answers_the_checks_and_leaves_the_decisions_to_the_other(backend, lora_adapter_path,
-                                                                                   episode_prompt):
+def test_a_check_adapter_answers_the_checks_and_leaves_the_decisions_to_the_other(lora_adapter_path, episode_prompt):
     decision = episode_prompt("a sofa", OBJECTS, ROOMS)
-    backend.reset()
-    expected_decision, untrained_checks = backend.decide(decision), _check_answers(backend)
-    adapted = _backend(lora_path=str(lora_adapter_path))
-    try:
-        adapted_checks = _check_answers(adapted)
-    finally:
-        adapted.close()
-    assert adapted_checks != untrained_checks  # the adapter moves the answers, or the test could not fail
-    both = _backend(check_lora_path=str(lora_adapter_path))  # decisions: the shipped adapter, as `backend`
-    try:
-        first = both.decide(decision)
-        checks = _check_answers(both)
-        after_the_checks = both.decide(decision)
-    finally:
-        both.close()
+
+    def run(**llama_options):
+        backend = _backend(**llama_options)
+        try:
+            return backend.decide(decision), _check_answers(backend), backend.decide(decision)
+        finally:
+            backend.close()
+
+    expected_decision, shipped_checks, _ = run(check_lora_path="")  # the checks on the shipped adapter
+    _, adapted_checks, _ = run(lora_path=str(lora_adapter_path), check_lora_path="")
+    assert adapted_checks != shipped_checks  # the adapter moves the answers, or the test could not fail
+    first, checks, after_the_checks = run(check_lora_path=str(lora_adapter_path))
     assert checks == adapted_checks
     assert first.raw_text == after_the_checks.raw_text == expected_decision.raw_text
     assert after_the_checks.cached_prompt_tokens == 0  # the swap back emptied the cache

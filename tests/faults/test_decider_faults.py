@@ -34,7 +34,7 @@ def run_with_server(server: ChatServer, timeout_s: float = 5.0,
     decider = {"backend": "openai", "openai.base_url": server.url, "openai.max_retries": 0,
                "openai.timeout_s": timeout_s, "openai.backoff_s": 0.0}
     # The scripted server's last answer is done(), taken at once: the target check has tests of its own.
-    navigator = {"goal_timeout_s": 10.0, "check_before_done": False}
+    navigator = {"goal_timeout_s": 10.0, "check_before_done": False, "check_on_arrival": False}
     return run_graph(items, overrides={"vlm_decider": decider, "navigator": navigator},
                      taps=(DECISION, GOAL),
                      prepare=(lambda runtime, _: runtime.subscribe(DECISION, on_decision)) if on_decision else None)

@@ -3,7 +3,7 @@
 tests/resources/closed_loop_outcomes.json holds success, queries, path length and SPL of teacher
 episodes and one embedded-model episode as the code before the speed-ups of issue 40 ran them
 (the commit is in the file). Any change to what an episode computes fails here, whichever
-optimisation caused it. They were recorded before the target check existed, so it is off here.
+optimisation caused it. They were recorded before the target checks existed, so they are off here.
 """
 
 import json
@@ -21,7 +21,7 @@ RECORDED = json.loads((Path(__file__).resolve().parents[1] / "resources" / "clos
 @pytest.mark.slow
 @pytest.mark.parametrize("recorded", RECORDED["sets"], ids=lambda s: s["decider"])
 def test_episodes_end_as_they_did_before_the_speed_ups(recorded):
-    navigator = {"max_queries": 25, "check_before_done": False}
+    navigator = {"max_queries": 25, "check_before_done": False, "check_on_arrival": False}
     config = RunConfig(decider=decider_overrides(recorded["decider"]), navigator=navigator,
                        seed=0)
     tasks = episode_tasks(recorded["split"], recorded["episodes"], recorded["seed"], recorded["episodes_per_home"])

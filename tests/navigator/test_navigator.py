@@ -45,11 +45,12 @@ class Run:
     """A navigator fed by hand: an agent that teleports to each goal when told to arrive.
 
     A teleport is an odometry step a walking robot never makes, so only with jumps=True does the
-    navigator take steps over odom_jump_m for jumps of the odom frame.
+    navigator take steps over odom_jump_m for jumps of the odom frame. The target check on arrival
+    is off unless arrival_checks=True, so that each test sees the requests it is about.
     """
 
-    def __init__(self, config=None, graph=None, tasks=(("t1", "a chair"),), jumps=False):
-        config = config or NavigatorConfig()
+    def __init__(self, config=None, graph=None, tasks=(("t1", "a chair"),), jumps=False, arrival_checks=False):
+        config = replace(config or NavigatorConfig(), check_on_arrival=arrival_checks)
         self.nav = Navigator(config if jumps else replace(config, odom_jump_m=1e6))
         self.now, self.out = 0, []
         for task_id, goal in tasks:
@@ -535,7 +536,7 @@ def test_done_before_reaching_any_object_is_refused_and_moving_away_forgets_the_
 
 
 def test_with_check_on_arrival_reaching_an_object_asks_the_check_and_yes_ends_the_task():
-    run = Run(NavigatorConfig(check_on_arrival=True))
+    run = Run(arrival_checks=True)
     run.decide("navigate", "12")
     run.arrive()
     check = run.last(DecisionRequestOut)
@@ -547,7 +548,7 @@ def test_with_check_on_arrival_reaching_an_object_asks_the_check_and_yes_ends_th
 
 
 def test_a_no_on_arrival_goes_on_searching_and_that_object_is_not_asked_about_again():
-    run = Run(NavigatorConfig(check_on_arrival=True))
+    run = Run(arrival_checks=True)
     run.decide("navigate", "12")
     run.arrive()
     run.decide("no")
@@ -569,7 +570,7 @@ def test_a_no_on_arrival_goes_on_searching_and_that_object_is_not_asked_about_ag
 
 
 def test_an_arrival_check_without_an_answer_goes_on_searching():
-    run = Run(NavigatorConfig(check_on_arrival=True, decision_timeout_s=5.0))
+    run = Run(NavigatorConfig(decision_timeout_s=5.0), arrival_checks=True)
     run.decide("navigate", "12")
     run.arrive()
     run.advance(6.0)

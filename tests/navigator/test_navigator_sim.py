@@ -10,6 +10,7 @@ import math
 import numpy as np
 import pytest
 
+from localnav_ros.navigator.config import NavigatorConfig
 from localnav_ros.navigator.navigator import Navigator
 from localnav_ros.navigator.types import DecisionIn, DecisionRequestOut, PointGoalOut
 from localnav_ros.scene_graph.types import ObjectNode, PlaceNode, RoomNode, SceneGraph
@@ -68,7 +69,7 @@ def run_episode(world, answers, start_xy=(1.0, 1.0)):
     and where the carrier was as each request went out (x, y)."""
     home, grid, graph = world
     sim = Simulation(home, BodyPose(start_xy[0], start_xy[1], 0.0))
-    nav, now, answers = Navigator(), 0, list(answers)
+    nav, now, answers = Navigator(NavigatorConfig(check_on_arrival=False)), 0, list(answers)
     requests, settled, arrived = [], [], []
     pending = nav.add_task("t1", "something", now) + nav.on_graph(graph, now)
     pose = sim.pose

@@ -87,10 +87,11 @@ def test_a_task_is_asked_for_then_navigate_becomes_a_point_goal_facing_the_objec
     runtime.publish("/zed/zed_node/odom", odometry(5 * S // 2, 1.8, 0.0, 0.0), 5 * S // 2)
     runtime.publish("/zed/zed_node/odom", odometry(3 * S, 3.79, 0.1, 0.0), 3 * S)  # within the approach tolerance
     runtime.spin_until(4 * S)
-    request = seen["/localnav/decision_request"][-1]
-    assert (request.request_id, list(request.history)) == ("t1-2", ["navigate(O(3)): reached"])
+    request = seen["/localnav/decision_request"][-1]  # the target check on arrival (check_on_arrival)
+    assert (request.request_id, list(request.history)) == ("t1-check1", ["navigate(O(3)): reached"])
+    assert (request.check, request.check_object_id) == (True, 3)
     status = seen["/localnav/status"][-1]
-    assert (status.task_id, status.state, status.queries, status.current_action) == ("t1", 1, 2, "")
+    assert (status.task_id, status.state, status.queries, status.current_action) == ("t1", 1, 1, "")
     assert status.distance_travelled_m == pytest.approx(1.8 + math.hypot(1.99, 0.1))
     assert runtime.stats().errors == 0
 

@@ -9,6 +9,7 @@ string[] history
 builtin_interfaces/Time lookaround_start
 builtin_interfaces/Time lookaround_end
 # A target check instead of a decision: is object check_object_id the goal (answer yes or no)?
-# Asked when the decider answered done() next to that object; false for a decision request.
+# Asked when the decider answered done() next to that object, or navigate() reached it; false for a
+# decision request.
 bool check
 uint32 check_object_id
