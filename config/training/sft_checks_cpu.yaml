@@ -4,6 +4,8 @@
 # teacher yes three times against the three counterfactuals (mostly no) beside it. Step 300 answers
 # 137 of 140 val checks as the teacher does, but the shared weights moved the decisions too: it stopped
 # calling done() and found fewer goals in closed loop (config/training/README.md, session 29).
+# So it answers the checks alone: step 300, exported, is the shipped check adapter
+# (llama_cpp.check_lora_path: embedded; session 30), and the decisions keep the shipped adapter.
 # init_adapter is the shipped adapter as a peft folder: `localnav train import-adapter --out runs/sft-shipped`.
 # The rest is sft_cpu.yaml's, with 600 steps (about 1.5 passes over the checks; 150 steps at 1e-4 moved the
 # val checks' answers little, session 29) and a checkpoint every 150 to choose from on val.
