@@ -68,8 +68,8 @@ class LlamaCppConfig:
             embedded student, used where lora_path is the shipped adapter (lora_path's
             elsewhere). One adapter's weights serve both tasks, so training it on the checks
             moves the decisions too (config/training/README.md, session 29); a check adapter of
-            its own leaves them as they are. Switching adapters empties the KV
-            cache, so the decision after a check evaluates its prompt in full.
+            its own leaves them as they are. Switching adapters empties the KV cache, so the
+            decision after a check evaluates its prompt in full.
         mmproj_path: Optional multimodal projector GGUF; images are sent only with one.
         n_ctx: Context window in tokens (prompt plus answer).
         n_threads: CPU threads for prompt evaluation and generation; 0 lets llama-cpp-python choose
