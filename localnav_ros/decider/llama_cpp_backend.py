@@ -180,9 +180,11 @@ class LlamaCppBackend:
         if self._check_adapter is None or self._holds_check_adapter is check:
             return
         adapter = self._check_adapter if check else self._llm._lora_adapter
-        count = 0 if adapter is None else 1
-        adapters = (self._lib.llama_adapter_lora_p_ctypes * count)(*([adapter] if count else []))
-        scales = (ctypes.c_float * count)(*([self._config.lora_scale] if count else []))
+        if adapter is None:  # decisions without an adapter
+            adapters, scales, count = None, None, 0
+        else:
+            adapters = (self._lib.llama_adapter_lora_p_ctypes * 1)(adapter)
+            scales, count = (ctypes.c_float * 1)(self._config.lora_scale), 1
         if self._lib.llama_set_adapters_lora(self._llm.ctx, adapters, count, scales):
             raise DeciderError(f"llama.cpp could not set the {'check' if check else 'decision'} LoRA adapter")
         self._llm.reset()

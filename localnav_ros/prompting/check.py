@@ -1,4 +1,5 @@
-"""The target check's question: is the object done() stops at the goal? (NavigatorConfig.check_before_done)
+"""The target check's question: is the object done() stops at, or navigate() reached, the goal?
+(NavigatorConfig.check_before_done, check_on_arrival)
 
 Small models keep up when the question is narrow: this one names a single object as the decision
 prompt does (label_O(id)), its room, how far the agent stands from it, the objects right next to
