@@ -168,6 +168,9 @@ class TeacherConfig:
         quote_last_action: Open the reasoning (after the lookup) with the last history line as
             the prompt writes it ("Last action: navigate(O(5)): reached." or "... none."):
             whether the goal was just reached, which decides done(), spelled out the same way.
+        on_radius_m: In a target check, a context the goal puts on the target ("a chair with a
+            person sitting on it") must lie this close to it (the question's ground distance): the
+            person on the next chair at a table is 0.3 m or more from this one.
     """
 
     seed: int = 0
@@ -175,6 +178,7 @@ class TeacherConfig:
     varied_wording: bool = True
     list_goal_objects: bool = False
     quote_last_action: bool = False
+    on_radius_m: float = 0.2
 
 
 @dataclass(frozen=True)

@@ -8,7 +8,7 @@ the composer's sections: `OBJECTIVE ... closest: <goal>`, `Current Location: R(n
 the images after their name (`table_O(12) (red)`, `table_O(15) (colour unclear)`). Every prompt
 style (normal, caveman, no-CoT) keeps these markers. A target check's question
 (prompting.check) is read by read_check: `TARGET: label_O(id) [(colour)] ...` and
-`Objects within 1.0 m of it: ...`.
+`Objects within 1.0 m of it: label_O(id) at 0.3 m, ...`.
 """
 
 from __future__ import annotations
@@ -25,6 +25,7 @@ _HEADER = re.compile(r"^([A-Z][A-Z ]+[A-Z])(?: \(.*\))?:")
 _OBJECT_COLOUR = re.compile(r"[A-Za-z][A-Za-z0-9_]*_O\((\d+)\) \(([^)]*)\)")
 _TARGET = re.compile(r"^TARGET:\s*([A-Za-z][A-Za-z0-9_]*)_O\(\d+\)(?: \(([^)]*)\))?", re.MULTILINE)
 _NEAR_IT = re.compile(r"^Objects within [\d.]+ m of it:\s*(.*)$", re.MULTILINE)
+_NEAR_ENTRY = re.compile(r"([A-Za-z][A-Za-z0-9_]*)_O\(\d+\)(?: at ([\d.]+) m)?")
 
 
 @dataclass(frozen=True)
@@ -100,12 +101,13 @@ def read_prompt(text: str) -> PromptView:
 
 @dataclass(frozen=True)
 class CheckView:
-    """The facts a target check's question states: the goal, the object, its colour, its neighbours."""
+    """The facts a target check's question states: the goal, the object, its colour, its neighbours
+    as (label, ground distance in m or None where the question gives none), nearest first."""
 
     goal: str
     label: str
     colour: str | None
-    near_labels: tuple[str, ...]
+    near: tuple[tuple[str, float | None], ...]
 
 
 def read_check(text: str) -> CheckView:
@@ -117,5 +119,5 @@ def read_check(text: str) -> CheckView:
         goal=goal_match.group(1) if goal_match else "",
         label=target.group(1) if target else "",
         colour=target.group(2).strip() if target and target.group(2) else None,
-        near_labels=tuple(label for label, _ in _OBJECT.findall(near.group(1))) if near else (),
+        near=tuple((label, float(d) if d else None) for label, d in _NEAR_ENTRY.findall(near.group(1))) if near else (),
     )

@@ -18,6 +18,7 @@ the wording is fixed and the reasoning opens with the goal's listed objects and 
 
 from __future__ import annotations
 
+import math
 import random
 import re
 from collections.abc import Callable, Sequence
@@ -52,16 +53,19 @@ GOAL_ROOMS: dict[str, tuple[str, ...]] = {
 }
 _Pick = Callable[[Sequence[str]], str]
 _ARTICLES = re.compile(r"\b(a|an|the)\b")
+_ON_IT = re.compile(r" on (it|them) ")
 _HISTORY_LINE = re.compile(r"^(navigate|explore|find_new_rooms|done)\(([^:]*)\):\s*(.*)$")
 
 
 @dataclass(frozen=True)
 class GoalSpec:
-    """The goal as labels: the object to reach, the ones that must be next to it, and its colour."""
+    """The goal as labels: the object to reach, the ones that must be next to it, and its colour;
+    context_on: the goal says the context is on the target ("a chair with a person sitting on it")."""
 
     target: str
     context: tuple[str, ...]
     colour: str | None = None
+    context_on: bool = False
 
     def pretty(self) -> str:
         """The goal as the reasoning names it ('blue table', 'chest of drawers')."""
@@ -74,6 +78,7 @@ def parse_goal(goal: str, labels: set[str]) -> GoalSpec:
     and the colour it names ('a blue table' -> table, colour blue)."""
     colour = goal_colour(goal)
     text = " " + _ARTICLES.sub(" ", goal.lower()).replace("-", " ") + " "
+    context_on = _ON_IT.search(text) is not None
     found: list[tuple[int, str]] = []
     for label in sorted(labels, key=len, reverse=True):
         words = label.replace("_", " ")
@@ -86,7 +91,7 @@ def parse_goal(goal: str, labels: set[str]) -> GoalSpec:
     names = [w.replace(" ", "_") for _, w in found]
     if not names:
         return GoalSpec(target=text.strip().replace(" ", "_"), context=(), colour=colour)
-    return GoalSpec(target=names[0], context=tuple(names[1:]), colour=colour)
+    return GoalSpec(target=names[0], context=tuple(names[1:]), colour=colour, context_on=context_on)
 
 
 def colour_verdict(view: PromptView, object_id: int, colour: str | None) -> str:
@@ -205,7 +210,10 @@ class TeacherBackend:
     def _check(self, inp: DecisionInput) -> DecisionResult:
         view = read_check(inp.text)
         goal = parse_goal(view.goal, self._labels | {view.label})
-        fits = (view.label == goal.target and all(c in view.near_labels for c in goal.context)
+        # Something on the target touches it; one a few tenths of a metre away is on another object.
+        reach = self._config.on_radius_m if goal.context_on else math.inf
+        near = {label for label, d in view.near if d is None or d <= reach}
+        fits = (view.label == goal.target and all(c in near for c in goal.context)
                 and (goal.colour is None or view.colour == goal.colour or view.colour not in NAMED_COLOURS_RGB))
         return result_from_text("yes" if fits else "no", inp, self.name, generated_tokens=1)
 

@@ -3,8 +3,9 @@
 
 Small models keep up when the question is narrow: this one names a single object as the decision
 prompt does (label_O(id)), its room, how far the agent stands from it, the objects right next to
-it (a goal such as "a chair with a person sitting on it" is decided by them) and, for a colour
-goal, the colour word the composer read for it, then asks for yes or no. The line markers
+it with their distances (a goal such as "a chair with a person sitting on it" is decided by
+them, and the person on the next chair at a table is within 1 m too) and, for a colour goal, the
+colour word the composer read for it, then asks for yes or no. The line markers
 (OBJECTIVE, TARGET, "Objects within ... of it", QUESTION) are fixed, since the scripted teacher
 reads them back (decider.prompt_view.read_check), and the objective and colour words are the
 normal prompt style's; the question's wording is configured.
@@ -71,7 +72,7 @@ def check_text(graph: SceneGraph, object_id: int, goal: str, config: CheckConfig
         away = f", {ground_distance_m(obj, agent):.1f} m from you" if agent is not None else ""
         near = sorted((ground_distance_m(o, obj.position_m), o.id) for o in graph.objects.values() if o.id != object_id)
         target = f"{named}{where}{away}"
-        near_tokens = [object_token(graph.objects[i]) for d, i in near if d <= config.near_radius_m]
+        near_tokens = [f"{object_token(graph.objects[i])} at {d:.1f} m" for d, i in near if d <= config.near_radius_m]
     return "\n".join([
         w.objective.format(goal=goal),
         f"TARGET: {target}",

@@ -255,10 +255,19 @@ def check(goal, target, near="none"):
 def test_the_teacher_answers_a_target_check_by_label_context_and_colour():
     assert check("a sofa", "sofa_O(5)").action == "yes"
     assert check("a sofa", "bed_O(5)").action == "no"
-    assert check("a chair with a person sitting on it", "chair_O(5)", "person_O(6), table_O(7)").action == "yes"
-    assert check("a chair with a person sitting on it", "chair_O(5)", "table_O(7)").action == "no"
+    assert check("a chair with a person sitting on it", "chair_O(5)", "person_O(6) at 0.0 m, table_O(7) at 0.4 m"
+                 ).action == "yes"
+    assert check("a chair with a person sitting on it", "chair_O(5)", "table_O(7) at 0.4 m").action == "no"
     assert check("a red sofa", "sofa_O(5) (blue)").action == "no"
     assert check("a red sofa", "sofa_O(5) (red)").action == "yes"
     assert check("a red sofa", "sofa_O(5) (colour unclear)").action == "yes"
     answer = check("a sofa", "object_O(5), no longer in the scene graph")
     assert (answer.action, answer.valid, answer.raw_text) == ("no", True, "no")
+
+
+def test_a_person_on_the_next_chair_is_not_on_the_checked_one():
+    goal = "a chair with a person sitting on it"
+    assert check(goal, "chair_O(5)", "table_O(7) at 0.1 m, person_O(6) at 0.3 m").action == "no"
+    assert check(goal, "chair_O(5)", "person_O(6) at 0.2 m").action == "yes"
+    # A relation that is not "on it" takes the whole radius the question lists.
+    assert check("a person sitting at a table", "person_O(5)", "table_O(7) at 0.9 m").action == "yes"

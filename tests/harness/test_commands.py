@@ -15,22 +15,18 @@ BAGS = Path(__file__).resolve().parents[2] / "bags"
 
 @pytest.mark.slow
 def test_the_teacher_finds_the_chair_with_a_person_sitting_on_it_closed_loop(tmp_path):
-    # With the check on arrival (the default since session 30) the teacher stops at chair O(41): a
-    # person sits within 1 m of it, on another chair, and its check rules say yes. This scenario is
-    # one of the teacher's losses to that check (config/training/README.md); here it runs the done()
-    # check alone, as it was written for.
-    params = tmp_path / "done_check_only.yaml"
-    params.write_text("navigator:\n  ros__parameters:\n    check_on_arrival: false\n")
-    assert main(["run", "quadruped_person_chair", "--decider", "teacher", "--params", str(params),
-                 "--out", str(tmp_path)]) == 0
+    assert main(["run", "quadruped_person_chair", "--decider", "teacher", "--out", str(tmp_path)]) == 0
     summary = json.loads((tmp_path / "summary.json").read_text())
     episode = summary["episodes"][0]
     assert episode["success"] is True and episode["spl"] > 0.0
     assert summary["aggregate"]["success"] == 1.0
     decisions = [m.decode() for m in read_bag(tmp_path / "outputs.mcap", topics={"/localnav/decision"})]
     actions = [d for d in decisions if not is_check_request(d.request_id)]
-    assert len(actions) == episode["queries"] and actions[-1].action == "done"
-    assert [d.action for d in decisions if is_check_request(d.request_id)] == ["yes"] and episode["checks"] == 1
+    assert len(actions) == episode["queries"] and actions[-1].action == "navigate"
+    # Every chair reached is checked on arrival; the one with the person 0.3 m away (on the next
+    # chair, O(41)) is turned down, and the one the person sits on ends the task.
+    checks = [d.action for d in decisions if is_check_request(d.request_id)]
+    assert checks[-1] == "yes" and set(checks[:-1]) == {"no"} and episode["checks"] == len(checks)
     assert all(d.valid for d in decisions)
 
 

@@ -90,7 +90,7 @@ def test_a_target_check_asks_about_one_object_with_its_room_distance_and_neighbo
     assert prompt.text.splitlines() == [
         "OBJECTIVE: Find and navigate to the closest: a chair next to a dining table",
         "TARGET: chair_O(1) in R(0), 0.2 m from you",
-        "Objects within 1.0 m of it: dining_table_O(2)",
+        "Objects within 1.0 m of it: dining_table_O(2) at 0.8 m",
         "QUESTION: Is chair_O(1) a chair next to a dining table? Answer yes or no.",
     ]
     assert (prompt.check_object_id, prompt.valid_object_ids, prompt.valid_room_ids) == (1, (1,), ())
