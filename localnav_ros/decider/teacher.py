@@ -235,13 +235,15 @@ class TeacherBackend:
 
         # Done only right after navigate() reached it: "within 1 m" in the graph is an estimate, and
         # a spot on its rim can lie outside the real success zone; navigate() walks right up to it.
-        # An object reached earlier was checked then and not taken, so it is ruled out now.
+        # An object reached earlier was checked then and not taken, so it is ruled out now, as is
+        # one navigate() failed to reach (the decision rules: do not repeat an action that failed).
         earlier = past.reached_objects - {past.just_reached}
-        here = [i for i in sorted(view.nearby_ids | past.reached_objects) if matches(i) and i not in earlier]
+        ruled_out = earlier | past.failed_objects
+        here = [i for i in sorted(view.nearby_ids | past.reached_objects) if matches(i) and i not in ruled_out]
         fitting = sorted((i for i in here if context_met(i) and verdict(i) != "other"),
                          key=lambda i: verdict(i) != "match")
         elsewhere = [i for i in view.objects
-                     if matches(i) and verdict(i) == "match" and i not in earlier | past.failed_objects]
+                     if matches(i) and verdict(i) == "match" and i not in ruled_out]
         # Right next to it, an unclear colour is as close a look as there will be: take it unless
         # another candidate is seen in the goal's colour.
         if past.just_reached in fitting and (verdict(past.just_reached) == "match" or not elsewhere):

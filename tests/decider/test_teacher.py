@@ -133,6 +133,13 @@ def test_a_drive_to_frontiers_that_found_no_room_does_not_use_the_frontiers_up()
     assert result.action == "find_new_rooms"
 
 
+def test_a_goal_within_reach_that_navigate_failed_to_reach_is_not_tried_again():
+    rooms = ["R(0): sofa_O(5), sofa_O(7)"]
+    result = decide(prompt("a sofa", "R(0)", "sofa_O(5)", rooms, ["navigate(O(5)): failed (timed out)"]),
+                    objects={5, 7}, rooms={0})
+    assert (result.action, result.argument) == ("navigate", "7")
+
+
 def test_failed_navigation_targets_are_not_tried_again():
     rooms = ["R(0): sofa_O(1), sofa_O(7)"]
     result = decide(prompt("a sofa", "R(0)", "", rooms, ["navigate(1): failed (unreachable)"]), objects={1, 7}, rooms={0})
