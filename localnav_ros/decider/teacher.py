@@ -10,7 +10,8 @@ Goals with a colour ("a blue table") use the colour words the prompt gives candi
 in another colour is ruled out, one seen in the goal's colour goes first, and one whose colour is
 unclear or unseen stays possible and is checked on arrival, when it fills the view.
 A target check (is the object done() stops at the goal?) is answered by the same rules: its
-label is the goal's, the goal's context is next to it, and it is not seen in another colour.
+label is the goal's, the goal's context is next to it (on it, within on_radius_m, for a goal that
+says "on it"), and it is not seen in another colour.
 The answer is written in the paper's response format with varied, grounded wording; by config
 the wording is fixed and the reasoning opens with the goal's listed objects and the last action
 (TeacherConfig).
