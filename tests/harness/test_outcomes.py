@@ -4,6 +4,7 @@ tests/resources/closed_loop_outcomes.json holds success, queries, path length an
 episodes and one embedded-model episode as the code before the speed-ups of issue 40 ran them
 (the commit is in the file). Any change to what an episode computes fails here, whichever
 optimisation caused it. They were recorded before the target checks existed, so they are off here.
+A deliberate change of the teacher's rules re-records its set; the file says when and what changed.
 """
 
 import json
