@@ -86,6 +86,7 @@ BENCHMARKS = (
     Benchmark("grpo"),
     Benchmark("planner"),
     Benchmark("planner_noise", ("--depth-noise",), script="planner"),
+    Benchmark("planner_val", ("--split", "val"), script="planner"),
     Benchmark("quant"),
     Benchmark("quant_threads2", ("--threads", "2"), script="quant"),
     Benchmark("render"),

@@ -3,6 +3,10 @@
     .venv/bin/python scripts/bench_planner.py            # 100 episodes in 20 held-out homes
     .venv/bin/python scripts/bench_planner.py --quick    # 10 episodes in 5 homes (CI smoke run)
     .venv/bin/python scripts/bench_planner.py --depth-noise  # the same with the ZED2i's depth errors
+    .venv/bin/python scripts/bench_planner.py --split val --weights W  # 400 episodes in 80 validation homes
+
+Weights and training recipes are chosen on `--split val` (val400) and reported on the test split,
+whose homes played no part in choosing them.
 
 Episodes have 2-10 m geodesic distance in homes whose seeds the training never saw; the
 privileged expert runs the same episodes as the reference. Both go through the same controller
@@ -32,7 +36,9 @@ from localnav_ros.training.sru.expert import ExpertConfig
 from localnav_ros.training.sru.export import ExportResult, export_onnx
 from localnav_ros.training.sru.rollout import EpisodeResult, RolloutConfig, SimWorld, run_episode, sample_episodes
 
-TEST_HOME_SEEDS = tuple(range(101_000, 101_020))  # the sim test split; training uses train-split homes
+# Home seeds of the sim's splits (localnav_ros.sim.SPLIT_HOME_SEEDS); training uses train-split homes.
+# Each home gives 5 episodes: 100 test episodes, 400 validation ones ("val400").
+HOME_SEEDS = {"test": tuple(range(101_000, 101_020)), "val": tuple(range(100_000, 100_080))}
 CONTROL_PERIOD_MS = 200.0
 
 
@@ -96,13 +102,15 @@ def onnx_step_time_ms(weights: Path, repeats: int) -> tuple[float, float, Export
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--quick", action="store_true", help="10 episodes in 5 homes")
+    parser.add_argument("--split", choices=sorted(HOME_SEEDS), default="test",
+                        help="test: the benchmark; val: the 400 episodes weights are chosen on")
     parser.add_argument("--weights", type=Path, default=DEFAULT_WEIGHTS)
     parser.add_argument("--threads", type=int, default=1, help="torch threads (1: what one planner core gets)")
     parser.add_argument("--depth-noise", action="store_true",
                         help="render the ZED2i's depth errors (noise, holes, range limits) instead of clean depth")
     args = parser.parse_args()
     torch.set_num_threads(args.threads)
-    homes, per_home = (TEST_HOME_SEEDS[:5], 2) if args.quick else (TEST_HOME_SEEDS, 5)
+    homes, per_home = (HOME_SEEDS[args.split][:5], 2) if args.quick else (HOME_SEEDS[args.split], 5)
     planner = SruPlanner.load(args.weights)
     rollout = RolloutConfig()
     policy_results, expert_results = [], []
@@ -118,7 +126,8 @@ def main() -> None:
     onnx_ms, onnx_cpu_ms, export = onnx_step_time_ms(args.weights, 50 if args.quick else 300)
     tick_ms, tick_max_ms = tick_time_ms(planner, 50 if args.quick else 300)
     depth = "ZED2i depth errors" if args.depth_noise else "clean depth"
-    print(f"{len(policy_results)} episodes in {len(homes)} unseen homes, {depth}, {time.monotonic() - t0:.0f} s")
+    print(f"{len(policy_results)} episodes in {len(homes)} unseen {args.split} homes, {depth}, "
+          f"{time.monotonic() - t0:.0f} s")
     for name, r in (("planner", policy), ("expert ", expert)):
         print(f"  {name}: success {r['sr']:.1%}, SPL {r['spl']:.3f}, steps in collision {r['collision_pct']:.2f}%, "
               f"recoveries per episode {r['recoveries']:.2f}")
@@ -129,7 +138,7 @@ def main() -> None:
           f"(CPU time {onnx_cpu_ms:.2f} ms); |onnxruntime - torch| at most {export.max_abs_difference:.1e}")
     print(f"  whole controller tick (step + safety layer with obstacle memory + route): median {tick_ms:.2f} ms = "
           f"{tick_ms / CONTROL_PERIOD_MS:.1%} of the period, largest {tick_max_ms:.2f} ms (a route replan)")
-    print(f"BENCH planner episodes={len(policy_results)} depth_noise={int(args.depth_noise)} sr={policy['sr']:.3f} spl={policy['spl']:.3f} "
+    print(f"BENCH planner split={args.split} episodes={len(policy_results)} depth_noise={int(args.depth_noise)} sr={policy['sr']:.3f} spl={policy['spl']:.3f} "
           f"collision_pct={policy['collision_pct']:.2f} recoveries={policy['recoveries']:.2f} expert_sr={expert['sr']:.3f} expert_spl={expert['spl']:.3f} "
           f"expert_collision_pct={expert['collision_pct']:.2f} step_ms={step_ms:.2f} step_cpu_ms={step_cpu_ms:.2f} "
           f"step_fraction_of_period={step_ms / CONTROL_PERIOD_MS:.4f} tick_ms={tick_ms:.2f} tick_max_ms={tick_max_ms:.2f} "
