@@ -71,6 +71,8 @@ ROWS = (
         "{planner[expert_collision_pct]}%)",
         "with the ZED2i's depth errors: success {planner_noise[sr]}, {planner_noise[collision_pct]}% in collision",
         "{planner[step_ms]} ms a step of the 200 ms period",
+        "the weights were chosen on {planner_val[episodes]} validation episodes (success {planner_val[sr]}, "
+        "{planner_val[collision_pct]}% in collision), in other homes than these",
     )),
     Row("scripted teacher", (
         "{teacher[episodes]} held-out episodes ({teacher[started_at_goal]} more started at the goal and are left out): "

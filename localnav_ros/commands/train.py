@@ -305,7 +305,7 @@ def run_quantize_verb(args: argparse.Namespace, cache_dir: Path) -> int:
 
 
 def run_sru_verb(args: argparse.Namespace, cache_dir: Path) -> int:
-    """`train sru` (the shipped weights take about 30 min on one CPU core; --quick about a minute)."""
+    """`train sru` (the shipped weights' recipe takes 15-30 min on one CPU core; --quick about a minute)."""
     from localnav_ros.planner.model import DEFAULT_WEIGHTS
     from localnav_ros.training.sru.train import QUICK, TrainConfig, train_to_checkpoint
 
