@@ -84,8 +84,9 @@ ROWS = (
         "{embedded[episodes]} held-out episodes ({embedded[started_at_goal]} more started at the goal): "
         "SR {embedded[success]}, SPL {embedded[spl]}, {embedded[queries]} "
         "queries and {embedded[repeats]} repeats an episode, {embedded[generated_tokens_per_query]} generated tokens "
-        "a decision; the SFT adapter was chosen on test episodes of an earlier draw, the check adapter and the "
-        "check on arrival on val episodes",
+        "a decision; the SFT adapter, the check adapter and the check on arrival were chosen on val episodes "
+        "(the SFT adapter again in session 32; its first choice, in session 14, used these homes; on 20 test "
+        "episodes in homes that played no part in any choice its SR is lower: config/training/README.md)",
         "target checks (on done() and on arrival): {embedded[checks]} questions an episode, done() away from the "
         "goal in {embedded[false_stop]} of the episodes (target 0.10)",
     )),
