@@ -10,8 +10,8 @@ The recipe, top to bottom (`localnav train sru` runs it):
      label every visited state with the expert, aggregate, and continue training.
 Every random draw comes from TrainConfig.seed, so one command gives the same weights bit for bit
 with the same code, torch build and thread count. The shipped weights came from 1ae40ce; the
-rendering and routes the rollouts use have changed since, so today's code trains other weights
-(docs/journal.md, "The choice of weights made again on val400").
+simulator code the rollouts use (the renderer and routes among it) has changed since, and today's
+code trains other weights (docs/journal.md, "The choice of weights made again on val400").
 """
 
 from __future__ import annotations
