@@ -31,14 +31,15 @@ import torch
 
 from localnav_ros.planner.controller import ControllerConfig, PlannerController
 from localnav_ros.planner.model import DEFAULT_WEIGHTS, SruPlanner
+from localnav_ros.sim import SPLIT_HOME_SEEDS
 from localnav_ros.training.sru.dagger import ImitationSource
 from localnav_ros.training.sru.expert import ExpertConfig
 from localnav_ros.training.sru.export import ExportResult, export_onnx
 from localnav_ros.training.sru.rollout import EpisodeResult, RolloutConfig, SimWorld, run_episode, sample_episodes
 
-# Home seeds of the sim's splits (localnav_ros.sim.SPLIT_HOME_SEEDS); training uses train-split homes.
-# Each home gives 5 episodes: 100 test episodes, 400 validation ones ("val400").
-HOME_SEEDS = {"test": tuple(range(101_000, 101_020)), "val": tuple(range(100_000, 100_080))}
+# The first homes of the sim's splits (training uses train-split homes); each gives 5 episodes:
+# 100 test episodes, 400 validation ones ("val400").
+HOME_SEEDS = {"test": SPLIT_HOME_SEEDS["test"][:20], "val": SPLIT_HOME_SEEDS["val"][:80]}
 CONTROL_PERIOD_MS = 200.0
 
 

@@ -85,8 +85,7 @@ ROWS = (
         "SR {embedded[success]}, SPL {embedded[spl]}, {embedded[queries]} "
         "queries and {embedded[repeats]} repeats an episode, {embedded[generated_tokens_per_query]} generated tokens "
         "a decision; the SFT adapter, the check adapter and the check on arrival were chosen on val episodes "
-        "(the SFT adapter again in session 32; its first choice, in session 14, used these homes; on 20 test "
-        "episodes in homes that played no part in any choice its SR is lower: config/training/README.md)",
+        "(these homes are those of the SFT adapter's first choice; unseen homes below the table)",
         "target checks (on done() and on arrival): {embedded[checks]} questions an episode, done() away from the "
         "goal in {embedded[false_stop]} of the episodes (target 0.10)",
     )),
