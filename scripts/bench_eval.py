@@ -150,6 +150,9 @@ def main() -> int:
     parser.add_argument("--embedded-episodes", type=int, default=4, help="val episodes per embedded-model measurement")
     parser.add_argument("--seed", type=int, default=4242)
     parser.add_argument("--baseline", metavar="REV", help="also measure this git revision's eval on the same core")
+    parser.add_argument("--params", type=Path, action="append", default=[], metavar="FILE",
+                        help="a parameter file for this checkout's episodes, not the baseline's (e.g. "
+                             "config/no_target_check.yaml against a revision from before the target checks)")
     parser.add_argument("--deciders", nargs="+", choices=DECIDERS, default=list(DECIDERS))
     parser.add_argument("--top", type=int, default=25, help="profile lines per decider")
     parser.add_argument("--quick", action="store_true", help="2 episodes, teacher only, no profile")
@@ -159,7 +162,8 @@ def main() -> int:
         args.episodes, args.deciders, args.top = 3, ["teacher"], 0
     one_core = {sorted(os.sched_getaffinity(0))[0]}
     results: dict = {"revision": git_revision(), "cores": cores(), "seed": args.seed, "split": "val",
-                     "baseline": args.baseline, "deciders": {}}
+                     "baseline": args.baseline, "params": [str(path) for path in args.params], "deciders": {}}
+    ours = [arg for path in args.params for arg in ("--params", str(path))]
     with tempfile.TemporaryDirectory() as tmp:
         tmp_path = Path(tmp)
         baseline_root = None
@@ -172,10 +176,10 @@ def main() -> int:
                 n = args.episodes if decider == "teacher" else args.embedded_episodes
                 row: dict = {"episodes": n}
                 out = tmp_path / decider
-                row["seconds_one_core"] = timed(eval_command(PROJECT_ROOT, decider, n, args.seed, out / "one", 1),
-                                                PROJECT_ROOT, one_core)
-                row["seconds_all_cores"] = timed(eval_command(PROJECT_ROOT, decider, n, args.seed, out / "all", cores()),
-                                                 PROJECT_ROOT, None)
+                row["seconds_one_core"] = timed(
+                    eval_command(PROJECT_ROOT, decider, n, args.seed, out / "one", 1) + ours, PROJECT_ROOT, one_core)
+                row["seconds_all_cores"] = timed(
+                    eval_command(PROJECT_ROOT, decider, n, args.seed, out / "all", cores()) + ours, PROJECT_ROOT, None)
                 episodes = episodes_of(out / "one")
                 row["worker_differences"] = differences(episodes, episodes_of(out / "all"))
                 row["episodes_per_core_hour"] = 3600 * len(episodes) / row["seconds_one_core"]

@@ -99,7 +99,7 @@ def main() -> None:
     update_s, update_cpu_s, export_s = [], [], []
     for k in range(repeats):
         start, start_cpu = time.perf_counter(), time.process_time()
-        graph = builder.update(k, timer=time.process_time)
+        graph = builder.update(k, timer=time.process_time, reuse=False)
         update_s.append(time.perf_counter() - start)
         update_cpu_s.append(time.process_time() - start_cpu)
         for name, ms in builder.stage_ms.items():

@@ -11,6 +11,7 @@ from __future__ import annotations
 import logging
 from collections import Counter
 from collections.abc import Callable
+from dataclasses import dataclass
 from enum import Enum
 
 import numpy as np
@@ -19,7 +20,7 @@ from localnav_ros.scene_graph.config import SceneGraphConfig
 from localnav_ros.scene_graph.errors import SceneGraphError
 from localnav_ros.scene_graph.frames import Frame
 from localnav_ros.scene_graph.frontiers import FrontierCluster, extract_frontiers
-from localnav_ros.scene_graph.objects import ObjectTracker, extract_objects
+from localnav_ros.scene_graph.objects import ObjectTracker, extract_objects, with_current_votes
 from localnav_ros.scene_graph.places import (
     PlacesGraph,
     build_places,
@@ -49,6 +50,17 @@ class FrameStatus(Enum):
     MAP_LIMIT = "map_limit"
 
 
+@dataclass(frozen=True)
+class _Extraction:
+    """What `update` extracted from one structure_version of the map, besides the tracked objects."""
+
+    structure_version: int
+    places: PlacesGraph
+    room_of_place: np.ndarray
+    frontiers: list[FrontierCluster]
+    floor_z: float
+
+
 class SceneGraphBuilder:
     """Owns the voxel map and the id trackers; one per camera stream."""
 
@@ -66,6 +78,7 @@ class SceneGraphBuilder:
         self.floor_tilt_rad: float | None = None
         self._last_stamp_ns: int | None = None
         self._agent_position_m: np.ndarray | None = None
+        self._extraction: _Extraction | None = None
         self._floor_label = self._label_or_none("floor")
         self._door_labels = [self._label_or_none(n) for n in config.door_label_names]
         self._stairs_labels = [self._label_or_none(n) for n in config.stairs_label_names]
@@ -115,14 +128,34 @@ class SceneGraphBuilder:
         self.frame_counts[status.value] += 1
         return status
 
-    def update(self, stamp_ns: int, timer: Callable[[], float] | None = None) -> SceneGraph:
-        """Extract the whole graph from the map; ids stay stable where the map did not change."""
+    def update(self, stamp_ns: int, timer: Callable[[], float] | None = None, reuse: bool = True) -> SceneGraph:
+        """Extract the whole graph from the map; ids stay stable where the map did not change.
+
+        While the map's structure_version stays (the camera stood still: the same frame again), the
+        last extraction is reused and only the vote counts and the agent are read again; the graph
+        is the one a full extraction gives. reuse=False extracts again anyway (a benchmark timing it).
+        """
         clock = timer or (lambda: 0.0)
         marks = [clock()]
-        cfg = self.config
         graph = SceneGraph(stamp_ns=stamp_ns)
         if self.map.logodds.size == 0:
             return graph
+        last = self._extraction
+        if reuse and last is not None and last.structure_version == self.map.structure_version:
+            self.objects.objects = with_current_votes(self.map, self.objects.objects)
+            stages = ("reused", "assemble")
+        else:
+            last = self._extraction = self._extract(clock, marks)
+            stages = ("objects", "places", "rooms", "frontiers", "assemble")
+        marks.append(clock())
+        self._fill(graph, last.places, last.room_of_place, last.frontiers, last.floor_z)
+        marks.append(clock())
+        self.stage_ms = {name: (b - a) * 1e3 for name, a, b in zip(stages, marks, marks[1:])}
+        return graph
+
+    def _extract(self, clock: Callable[[], float], marks: list[float]) -> _Extraction:
+        """Objects (into the tracker), places, rooms and frontiers of the map as it is; a mark per stage."""
+        cfg = self.config
         occupied = np.flatnonzero(self.map.logodds.reshape(-1) > 0)
         labels = self.map.label.reshape(-1)[occupied]
         clusters = extract_objects(self.map, occupied, labels, self.labelspace.object_labels, cfg)
@@ -144,12 +177,7 @@ class SceneGraphBuilder:
             self.map, space, cfg, self._label_points(occupied, labels, self._door_labels),
             self._label_points(occupied, labels, self._stairs_labels),
         )
-        marks.append(clock())
-        self._fill(graph, places, room_of_place, frontiers, floor_z)
-        marks.append(clock())
-        stages = ("objects", "places", "rooms", "frontiers", "assemble")
-        self.stage_ms = {name: (b - a) * 1e3 for name, a, b in zip(stages, marks, marks[1:])}
-        return graph
+        return _Extraction(self.map.structure_version, places, room_of_place, frontiers, floor_z)
 
     def take_deleted(self) -> tuple[list[int], list[int]]:
         """Object and room ids deleted since the last call (for DsgUpdate.deleted_nodes)."""

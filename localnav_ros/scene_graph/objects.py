@@ -10,7 +10,7 @@ edge pixels do not survive the vote and the size test together.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import cv2
 import numpy as np
@@ -30,6 +30,12 @@ def pack_keys(ijk: np.ndarray) -> np.ndarray:
     """Global int64 keys of integer voxel coordinates (N, 3), 21 bits per axis."""
     shifted = ijk.astype(np.int64) + _OFFSET
     return (shifted[:, 0] << (2 * _BITS)) | (shifted[:, 1] << _BITS) | shifted[:, 2]
+
+
+def unpack_keys(keys: np.ndarray) -> np.ndarray:
+    """Integer voxel coordinates (N, 3) of keys made by pack_keys."""
+    mask = (1 << _BITS) - 1
+    return np.stack([(keys >> (2 * _BITS)) & mask, (keys >> _BITS) & mask, keys & mask], axis=1) - _OFFSET
 
 
 @dataclass(frozen=True)
@@ -138,6 +144,22 @@ def _clusters(
         )
     clusters.sort(key=lambda c: (c.category_id, c.centroid_m))
     return clusters
+
+
+def with_current_votes(vmap: VoxelMap, clusters: dict[int, ObjectCluster]) -> dict[int, ObjectCluster]:
+    """clusters with `observations` read again from vmap's votes, as extract_objects would give them.
+
+    For a map whose structure_version did not change since the clusters were extracted: then only
+    the vote counts can have moved (the voxels, labels and so the clusters are the same).
+    """
+    if not clusters:
+        return {}
+    ids = list(clusters)
+    keys = [clusters[i].voxel_keys for i in ids]
+    flat = np.ravel_multi_index((unpack_keys(np.concatenate(keys)) - vmap.origin).T, vmap.shape)
+    starts = np.cumsum([0] + [len(k) for k in keys[:-1]])
+    most = np.maximum.reduceat(vmap.votes.reshape(-1)[flat], starts).tolist()
+    return {i: replace(clusters[i], observations=int(n)) for i, n in zip(ids, most)}
 
 
 def footprint(ijk: np.ndarray, voxel_m: float) -> tuple[tuple[float, float], ...]:

@@ -9,6 +9,11 @@ every update is a fancy-indexed numpy write). Per voxel:
 - `label`/`votes` uint8: the category that won a Boyer-Moore majority vote over frames (each frame
   votes once per voxel, with that frame's majority label among its pixels); the winner is the true
   majority whenever one exists, in 2 bytes instead of a full histogram. 255 = no label yet.
+
+`structure_version` counts the changes the extractors see apart from vote counts: a voxel turning
+unknown, free or occupied, a voxel taking another label, the box growing or being reset. A camera
+standing still sends the same frame again and again, which only moves log-odds and votes within
+their signs, so the builder reuses its last extraction while the version stays.
 """
 
 from __future__ import annotations
@@ -52,6 +57,7 @@ class VoxelMap:
         for label in invalid_labels:
             self._label_ok[int(label)] = False
         self._body_offsets = _column_offsets(config)
+        self.structure_version = 0
         self.reset()
 
     def reset(self) -> None:
@@ -61,6 +67,7 @@ class VoxelMap:
         self.label = np.full((0, 0, 0), NO_LABEL, dtype=np.uint8)
         self.votes = np.zeros((0, 0, 0), dtype=np.uint8)
         self.frames_integrated = 0
+        self.structure_version += 1
         self._last_camera_m: np.ndarray | None = None
 
     @property
@@ -89,19 +96,25 @@ class VoxelMap:
         camera_ijk = [np.floor(t[axis : axis + 1] / cfg.voxel_size_m).astype(np.int32) for axis in range(3)]
         self._ensure_contains([surf_ijk, free_ijk, camera_ijk])
         flat_lo = self.logodds.reshape(-1)
+        changed = False
         if len(free_ijk[0]):
             free = self._flat(free_ijk)
-            values = np.maximum(flat_lo[free].astype(np.int16) - cfg.miss_logodds, -cfg.max_logodds)
+            old = flat_lo[free].astype(np.int16)
+            values = np.maximum(old - cfg.miss_logodds, -cfg.max_logodds)
             values[values == 0] = -1
             flat_lo[free] = values
+            changed = bool(((old >= 0) & (old <= cfg.miss_logodds)).any())  # unknown or weakly occupied -> free
         if len(surf_ijk[0]):
             surf = self._flat(surf_ijk)
-            values = np.minimum(flat_lo[surf].astype(np.int16) + cfg.hit_logodds, cfg.max_logodds)
+            old = flat_lo[surf].astype(np.int16)
+            values = np.minimum(old + cfg.hit_logodds, cfg.max_logodds)
             values[values == 0] = 1
             flat_lo[surf] = values
+            changed |= bool(((old >= -cfg.hit_logodds) & (old <= 0)).any())  # unknown or weakly free -> occupied
             if frame.labels is not None:
-                self._vote(surf, frame.labels[surf_rows, surf_cols])
+                changed |= self._vote(surf, frame.labels[surf_rows, surf_cols])
         self.frames_integrated += 1
+        self.structure_version += changed
         return len(surf_ijk[0])
 
     def _surface_voxels(self, frame: Frame, R: np.ndarray, t: np.ndarray) -> tuple[list[np.ndarray], np.ndarray, np.ndarray]:
@@ -160,10 +173,11 @@ class VoxelMap:
         keys = (centres[:, None, :] + self._body_offsets[None, :, :]).reshape(-1, 3)
         return [keys[:, axis].astype(np.int32) for axis in range(3)]
 
-    def _vote(self, flat: np.ndarray, labels: np.ndarray) -> None:
+    def _vote(self, flat: np.ndarray, labels: np.ndarray) -> bool:
+        """One vote per voxel for its majority label among labels; returns whether a voxel's label changed."""
         ok = self._label_ok[labels.astype(np.int64)]
         if not ok.any():
-            return
+            return False
         keys = np.sort(flat[ok].astype(np.int64) * 256 + labels[ok].astype(np.int64))
         starts = np.flatnonzero(np.r_[True, keys[1:] != keys[:-1]])
         counts = np.diff(np.r_[starts, len(keys)])
@@ -181,6 +195,7 @@ class VoxelMap:
         votes = np.where(same, np.minimum(old_votes + 1, 255), np.where(take, 1, old_votes - 1))
         flat_label[voxel] = np.where(take, label, old_label)
         flat_votes[voxel] = votes.astype(np.uint8)
+        return bool(take.any())
 
     def _flat(self, ijk: list[np.ndarray]) -> np.ndarray:
         """Flat array indices (int32: the box is capped below 2**31 voxels) of per-axis voxel indices."""
@@ -221,3 +236,4 @@ class VoxelMap:
             grown.append(new)
         self.logodds, self.label, self.votes = grown
         self.origin = new_origin
+        self.structure_version += 1

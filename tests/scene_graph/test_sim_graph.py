@@ -118,3 +118,21 @@ def test_a_hand_held_camera_standing_at_the_start_joins_the_floor_it_sees(radius
         graph = builder.update(1)
         reachable = FreeSpace(graph, tuple(pose[:3, 3]), 1.5).path_to_place_m
         assert (len(reachable) > 0.9 * len(graph.places)) == joined, (room.id, len(reachable), len(graph.places))
+
+
+def test_a_camera_standing_still_reuses_the_extraction_and_gets_the_full_extractions_graph(half_explored_home):
+    builder = SceneGraphBuilder(SceneGraphConfig(), load_labelspace())
+    for frame in half_explored_home.frames:
+        builder.integrate(frame)
+    last = half_explored_home.frames[-1]
+    first = builder.update(last.stamp_ns)
+    reused = 0
+    for k in range(1, 13):  # the same frame again: log-odds and votes move, mostly within their signs
+        builder.integrate(dataclasses.replace(last, stamp_ns=last.stamp_ns + k))
+        graph = builder.update(last.stamp_ns + k)
+        reused += "reused" in builder.stage_ms
+        extracted = builder.update(last.stamp_ns + k, reuse=False)
+        assert graph.objects == extracted.objects and to_dsg_bytes(graph) == to_dsg_bytes(extracted)
+    assert reused >= 6
+    assert graph.objects.keys() == first.objects.keys()
+    assert any(graph.objects[i].observations > o.observations for i, o in first.objects.items())

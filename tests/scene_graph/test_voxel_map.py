@@ -160,3 +160,20 @@ def test_the_cameras_own_path_is_carved_free_below_it_but_not_across_a_jump():
     assert free_at(0.25, 0.15, 0.6) and not free_at(0.25, 0.3, 0.8)  # within the radius only
     assert not free_at(0.25, 0.0, 0.5)                                # not deeper than traversed_depth_m
     assert not free_at(1.5, 0.0, 0.8)                                 # the jump is not swept
+
+
+def test_the_structure_version_moves_with_what_the_extractors_see_not_with_log_odds_or_votes():
+    vmap = VoxelMap(SceneGraphConfig())
+    labels = np.full((SMALL_CAMERA.height, SMALL_CAMERA.width), 7, dtype=np.uint16)
+    vmap.integrate(wall_frame(1, 2.0, labels=labels))
+    first = vmap.structure_version
+    signs, label = np.sign(vmap.logodds), vmap.label.copy()
+    for stamp in range(2, 6):  # the same frame again: log-odds and votes grow, signs and labels stay
+        vmap.integrate(wall_frame(stamp, 2.0, labels=labels))
+    assert vmap.structure_version == first
+    assert np.array_equal(np.sign(vmap.logodds), signs) and np.array_equal(vmap.label, label)
+    assert voxel_value(vmap, vmap.votes, (2.0, 0.0, 1.0)) > 1
+    vmap.integrate(wall_frame(6, 2.0, labels=np.full_like(labels, 9)))  # votes only: 9 takes no voxel yet
+    assert vmap.structure_version == first
+    vmap.integrate(wall_frame(7, 1.5, labels=labels))  # a nearer wall: new occupied voxels
+    assert vmap.structure_version > first
