@@ -36,6 +36,18 @@ class GridError(Exception):
     """A grid query that has no answer (no free cell, no path) or grids that do not match."""
 
 
+def distance_px(free: np.ndarray) -> np.ndarray:
+    """Euclidean distance (float32, in cells) of every free cell to the nearest cell that is not.
+
+    cv2's exact transform sometimes returns a root one ulp above the correctly rounded one, and
+    not the same way from one call to the next on the same input (seen as place clearances that
+    differ between two extractions of one map on a loaded machine). The squared distance is a
+    whole number of cells, so it is recovered and its root taken again: the same bits every time.
+    """
+    d = cv2.distanceTransform(free.astype(np.uint8), cv2.DIST_L2, cv2.DIST_MASK_PRECISE)
+    return np.sqrt(np.rint(np.square(d, dtype=np.float64)).astype(np.float32))
+
+
 def inflate(blocked: np.ndarray, radius_m: float, resolution_m: float) -> np.ndarray:
     """Cells whose centre lies within radius_m of a blocked cell's centre (blocked cells included).
 
@@ -44,8 +56,7 @@ def inflate(blocked: np.ndarray, radius_m: float, resolution_m: float) -> np.nda
     """
     if not blocked.any():
         return blocked.copy()
-    clearance_px = cv2.distanceTransform((~blocked).astype(np.uint8), cv2.DIST_L2, cv2.DIST_MASK_PRECISE)
-    return clearance_px * resolution_m <= radius_m + 1e-6
+    return distance_px(~blocked) * resolution_m <= radius_m + 1e-6
 
 
 def _slices(dr: int, dc: int) -> tuple[tuple[slice, slice], tuple[slice, slice]]:

@@ -2,9 +2,10 @@
 
 import numpy as np
 import pytest
+from scipy.ndimage import distance_transform_edt
 from scipy.sparse.csgraph import dijkstra
 
-from localnav_ros.grid import GridError, NavGrid, path_length_m, step_graph
+from localnav_ros.grid import GridError, NavGrid, distance_px, path_length_m, step_graph
 
 
 def _grid(blocked: np.ndarray, radius_m: float = 0.0) -> NavGrid:
@@ -88,3 +89,11 @@ def test_path_length_of_a_polyline():
 def test_masks_of_different_shapes_are_rejected():
     with pytest.raises(GridError, match="differ"):
         NavGrid.from_masks(np.ones((3, 3), bool), np.zeros((4, 4), bool), (0, 0), 0.1)
+
+
+def test_the_distance_transform_is_the_correctly_rounded_exact_distance():
+    rng = np.random.default_rng(0)
+    free = rng.random((300, 400)) > 0.02
+    free[:, 0] = False  # cv2 and scipy both measure to a non-free cell, not to the image edge
+    exact = distance_transform_edt(free).astype(np.float32)  # float64 sqrt of whole numbers, rounded once
+    assert np.array_equal(distance_px(free), exact)

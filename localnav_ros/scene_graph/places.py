@@ -12,9 +12,10 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-import numpy as np
 import cv2
+import numpy as np
 
+from localnav_ros.grid import distance_px
 from localnav_ros.scene_graph.config import SceneGraphConfig
 from localnav_ros.scene_graph.voxel_map import VoxelMap
 
@@ -113,7 +114,7 @@ def project_free_space(vmap: VoxelMap, floor_z_m: float, config: SceneGraphConfi
     band = vmap.logodds[:, :, low:high]
     occupied = (band > 0).any(axis=2)
     free = ~occupied & (band < 0).any(axis=2)
-    clearance = cv2.distanceTransform(free.astype(np.uint8), cv2.DIST_L2, cv2.DIST_MASK_PRECISE) * config.voxel_size_m
+    clearance = distance_px(free) * config.voxel_size_m
     return FreeSpace2D(
         origin_xy=vmap.origin[:2].copy(),
         resolution_m=config.voxel_size_m,
