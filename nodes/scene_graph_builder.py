@@ -160,7 +160,7 @@ class SceneGraphBuilderNode(Node):
         self.sequence += 1
         self.dsg_pub.publish(make(
             "hydra_msgs/msg/DsgUpdate", header=header(now_ns, self.map_frame),
-            layer_contents=np.frombuffer(to_dsg_bytes(graph), dtype=np.uint8),
+            layer_contents=np.frombuffer(to_dsg_bytes(graph, share=True), dtype=np.uint8),
             deleted_nodes=np.asarray(deleted, dtype=np.uint64), full_update=True, sequence_number=self.sequence,
         ))
         position = graph.agent_position_m

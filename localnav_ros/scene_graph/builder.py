@@ -243,12 +243,14 @@ class SceneGraphBuilder:
                 category_id=cluster.category_id,
                 footprint_m=cluster.footprint_m,
             )
-        used: set[int] = set()
+        frontier_by_id: dict[int, FrontierCluster] = {}
         for cluster in frontiers:
             frontier_id = cluster.key
-            while frontier_id in used:
+            while frontier_id in frontier_by_id:
                 frontier_id += 1 << 40
-            used.add(frontier_id)
+            frontier_by_id[frontier_id] = cluster
+        # In id order, as a decoded graph holds them (Spark-DSG keeps a layer's nodes sorted).
+        for frontier_id, cluster in sorted(frontier_by_id.items()):
             graph.frontiers[frontier_id] = Frontier(
                 id=frontier_id,
                 position_m=cluster.position_m,

@@ -119,9 +119,17 @@ def node_symbol_values(category: str, indices: list[int]) -> list[int]:
     return [int(symbol(category, int(index)).value) for index in indices]
 
 
-def to_dsg_bytes(graph: SceneGraph) -> bytes:
-    """The hydra_msgs/DsgUpdate payload: DynamicSceneGraph.to_binary(include_mesh=False)."""
-    return bytes(to_spark_dsg(graph).to_binary(include_mesh=False))
+def to_dsg_bytes(graph: SceneGraph, share: bool = False) -> bytes:
+    """The hydra_msgs/DsgUpdate payload: DynamicSceneGraph.to_binary(include_mesh=False).
+
+    share: the builder's graphs decode to themselves, orders included (tests/scene_graph/
+    test_sim_graph.py), so consumers in this process that decode these bytes (from_dsg_bytes)
+    get graph itself back instead of decoding a copy of it.
+    """
+    data = bytes(to_spark_dsg(graph).to_binary(include_mesh=False))
+    if share:
+        _last_shared[:] = [(data, graph)]
+    return data
 
 
 def from_spark_dsg(dsg_graph: Any, labelspace: LabelSpace | None = None) -> SceneGraph:
@@ -235,6 +243,8 @@ def _xyz(values: Any) -> tuple[float, float, float]:
 
 _last_decoded: list[tuple[bytes, LabelSpace | None, SceneGraph]] = []
 """The payload decoded last in this process, with its label space and graph (from_dsg_bytes)."""
+_last_shared: list[tuple[bytes, SceneGraph]] = []
+"""The payload to_dsg_bytes(share=True) made last in this process, with the graph it encodes."""
 
 
 def from_dsg_bytes(data: bytes, labelspace: LabelSpace | None = None) -> SceneGraph:
@@ -242,15 +252,27 @@ def from_dsg_bytes(data: bytes, labelspace: LabelSpace | None = None) -> SceneGr
 
     In one process an update reaches several consumers (the composer and the navigator of an
     in-process graph), which decode the same payload; so the last decode is kept and handed out
-    again for equal bytes and the same label space. The graph is then shared: treat it as
-    read-only, as every consumer does (StableIds and the navigator build new graphs from it).
+    again for equal bytes and the same label space; bytes that to_dsg_bytes(share=True) made last
+    give back the graph they encode (when the label space names its objects alike). The graph is
+    then shared: treat it as read-only, as every consumer does (StableIds and the navigator build
+    new graphs from it).
     """
     data = bytes(data)
     if _last_decoded and _last_decoded[0][1] is labelspace and _last_decoded[0][0] == data:
         return _last_decoded[0][2]
-    graph = from_spark_dsg(_from_binary(data), labelspace)
+    if _last_shared and _last_shared[0][0] == data and _named_alike(_last_shared[0][1], labelspace):
+        graph = _last_shared[0][1]
+    else:
+        graph = from_spark_dsg(_from_binary(data), labelspace)
     _last_decoded[:] = [(data, labelspace, graph)]
     return graph
+
+
+def _named_alike(graph: SceneGraph, labelspace: LabelSpace | None) -> bool:
+    """Whether decoding graph's payload with labelspace names its objects as graph does."""
+    if labelspace is None:
+        return all(obj.label and obj.label != f"O({obj.id})" and obj.category_id >= 0 for obj in graph.objects.values())
+    return all(obj.category_id >= 0 and labelspace.name(obj.category_id) == obj.label for obj in graph.objects.values())
 
 
 def _from_binary(data: bytes) -> Any:

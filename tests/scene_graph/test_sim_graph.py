@@ -72,11 +72,34 @@ def test_the_agent_is_in_the_room_of_its_last_pose(explored_home):
     assert graph.current_room_id is not None and graph.current_room_id == nearest.room_id
 
 
-def test_the_built_graph_survives_the_dsg_update_round_trip(explored_home):
-    graph = explored_home.builder.update(1)
-    back = from_dsg_bytes(to_dsg_bytes(graph), load_labelspace())
-    assert back.objects == graph.objects and back.rooms == graph.rooms and back.frontiers == graph.frontiers
-    assert back.places == graph.places and sorted(back.place_edges) == sorted(graph.place_edges)
+def _as_lists(graph) -> dict:
+    """Every field of graph, dicts as lists of their items: equal values in equal orders."""
+    return {f.name: list(v.items()) if isinstance(v := getattr(graph, f.name), dict) else v
+            for f in dataclasses.fields(graph)}
+
+
+def test_built_graphs_decode_to_themselves_orders_included(explored_home, half_explored_home):
+    """What lets to_dsg_bytes(share=True) hand the builder's graph to consumers in its process."""
+    growing = SceneGraphBuilder(SceneGraphConfig(), load_labelspace())
+    graphs = [explored_home.builder.update(1), half_explored_home.builder.update(2)]
+    for k, frame in enumerate(half_explored_home.frames):
+        growing.integrate(frame)
+        if k % 15 == 14:
+            graphs.append(growing.update(frame.stamp_ns))
+    assert all(g.frontiers for g in graphs[1:]) and all(g.objects and g.rooms for g in graphs[2:])
+    for graph in graphs:
+        for labelspace in (None, load_labelspace()):
+            assert _as_lists(from_dsg_bytes(to_dsg_bytes(graph), labelspace)) == _as_lists(graph)
+
+
+def test_a_shared_payload_is_decoded_only_for_a_label_space_that_names_its_objects_otherwise(explored_home):
+    graph = explored_home.builder.update(3)
+    assert from_dsg_bytes(to_dsg_bytes(graph, share=True), load_labelspace()) is graph
+    assert from_dsg_bytes(to_dsg_bytes(graph, share=True)) is graph
+    renamed = dataclasses.replace(load_labelspace(), names={})  # every category becomes label_<id>
+    decoded = from_dsg_bytes(to_dsg_bytes(graph, share=True), renamed)
+    assert decoded is not graph and {o.label for o in decoded.objects.values()} == {
+        f"label_{o.category_id}" for o in graph.objects.values()}
 
 
 def test_the_same_frames_give_byte_identical_graphs(explored_home):
