@@ -166,7 +166,8 @@ class SceneGraphBuilderNode(Node):
         position = graph.agent_position_m
         if position is not None and (not self.path or math.dist(position, self.path[-1]) >= PATH_STEP_M):
             self.path.append(position)
-        self.marker_pub.publish(to_marker_array(graph, self.map_frame, self.path))
+        if self.marker_pub.get_subscription_count():  # RViz's view is built only while someone looks
+            self.marker_pub.publish(to_marker_array(graph, self.map_frame, self.path))
 
 
 def main(args=None) -> None:  # noqa: ANN001 - rclpy argv

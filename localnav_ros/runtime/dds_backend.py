@@ -101,6 +101,9 @@ class _Publisher:
         self.writer.write(serialize(msg, self.typename))
         self._counts[self.topic] += 1
 
+    def get_subscription_count(self) -> int:
+        return self.writer.subscription_count()
+
 
 class DdsNodeBackend:
     """One node's publishers, subscriptions, timers, parameters and clock on a DDS participant."""

@@ -146,6 +146,10 @@ class RawWriter:
         if ret < 0:
             raise DDSException(ret, f"while writing {len(cdr)} bytes on {self.topic.get_name()}")
 
+    def subscription_count(self) -> int:
+        """Readers matched with this writer, in this process or elsewhere on the domain."""
+        return len(self.writer.get_matched_subscriptions())
+
 
 class RawReader:
     """A DataReader that takes samples as the CDR bytes that came over the wire."""

@@ -83,6 +83,10 @@ class _Publisher:
             self.history.append(msg)
         self._runtime._fan_out(self.topic, self.typename, msg, self.qos)
 
+    def get_subscription_count(self) -> int:
+        """Subscriptions to this topic, taps (a recorder) included, as rclpy counts matched ones."""
+        return sum(sub.active for sub in self._runtime._subscriptions.get(self.topic, []))
+
 
 class _NodeBackend:
     def __init__(self, runtime: InProcessRuntime, name: str, overrides: dict[str, Any]) -> None:

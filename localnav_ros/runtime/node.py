@@ -31,6 +31,7 @@ ParameterHandler = Callable[[dict[str, Any]], str]
 
 class Publisher(Protocol):
     def publish(self, msg: Any) -> None: ...
+    def get_subscription_count(self) -> int: ...
 
 
 class Backend(Protocol):

@@ -125,6 +125,9 @@ class _Publisher:
     def publish(self, msg: Any) -> None:
         self._publisher.publish(serialize(msg, self._typename))
 
+    def get_subscription_count(self) -> int:
+        return self._publisher.get_subscription_count()
+
 
 class _NodeBackend:
     def __init__(self, rclpy_node: Any) -> None:

@@ -64,8 +64,8 @@ def map_to_odom(stamp_ns, x, y, yaw_rad):
                                                      transform("map", "odom", (x, y, 0.0), yaw_rad)])
 
 
-def run(with_camera_info=True, tf=None, **overrides):
-    runtime = InProcessRuntime()
+def run(with_camera_info=True, tf=None, runtime=None, **overrides):
+    runtime = runtime or InProcessRuntime()
     node = SceneGraphBuilderNode(runtime, rate_hz=2.0, **overrides)
     updates = []
     runtime.subscribe("/localnav/dsg", updates.append)
@@ -93,6 +93,16 @@ def test_node_publishes_a_dsg_update_with_the_chair_it_saw():
     assert len(chairs) == 1
     assert abs(chairs[0].position_m[0] - 1.5) < 0.15 and abs(chairs[0].position_m[2] - 1.0) < 0.2
     assert len(node.path) == 1  # the camera stood still: one point of path, not one a graph update
+
+
+def test_markers_are_built_only_while_their_topic_has_a_subscriber():
+    quiet = InProcessRuntime()
+    _, updates = run(runtime=quiet)
+    assert updates and quiet.stats().published.get("/localnav/scene_graph/markers", 0) == 0
+    watched, markers = InProcessRuntime(), []
+    watched.subscribe("/localnav/scene_graph/markers", markers.append)
+    _, updates = run(runtime=watched)
+    assert len(markers) == len(updates) and any(m.ns == "objects" for m in markers[-1].markers)
 
 
 def test_node_without_camera_info_waits_and_warns_once(caplog):

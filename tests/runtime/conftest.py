@@ -140,7 +140,10 @@ class FakeRclpyNode:
                 raise ContextShutDown(f"failed to publish on {topic}: the context is invalid")
             self.published.append((topic, data))
 
-        return types.SimpleNamespace(publish=publish)
+        def get_subscription_count():
+            return sum(s.topic.lstrip("/") == topic.lstrip("/") for s in self.subscriptions)
+
+        return types.SimpleNamespace(publish=publish, get_subscription_count=get_subscription_count)
 
     def create_subscription(self, msg_class, topic, callback, qos, raw=False, event_callbacks=None):
         if event_callbacks is not None and event_callbacks.message_lost and not self.rclpy.reports_lost_messages:

@@ -107,6 +107,7 @@ def publish_until_matched(runtime: DdsRuntime, talker: Talker, reader: DataReade
     while not reader.get_matched_publications():
         assert time.monotonic() < deadline, "the plain reader never matched the node's writer"
         time.sleep(0.01)
+    assert talker.pub.get_subscription_count() >= 1  # what the builder asks before drawing its markers
     talker.pub.publish(msg)
 
 
