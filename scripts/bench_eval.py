@@ -5,7 +5,8 @@ One run on one machine, the same val episodes throughout:
    adapter), this checkout on one core (`--workers 1`, the process pinned to one CPU), and, with
    --baseline REV, the same command of revision REV (a temporary git worktree) on the same core.
    Their per-episode outcomes (everything but the wall-clock timings) must be identical; the
-   script lists any difference and exits 1.
+   script lists any difference and exits 1. Against a revision whose teacher rules differ, the
+   wall-time ratio over the episodes both end the same way is given as well.
 2. Worker scaling: the same episodes with --workers 1 and with --workers N (every core), wall time.
 3. The embedded decider's prompt and generated tokens per second in those episodes (llama.cpp's
    own counters) against the memory-bandwidth limit of generation (bandwidth / model bytes), and
@@ -72,6 +73,14 @@ def differences(ours: list[dict], theirs: list[dict]) -> list[str]:
         a, b = outcome(a), outcome(b)
         out += [f"{a['episode_id']} {k}: {a[k]} != {b[k]}" for k in sorted(set(a) & set(b)) if a[k] != b[k]]
     return out
+
+
+def same_outcome_speedup(ours: list[dict], theirs: list[dict]) -> tuple[float, int]:
+    """Their wall seconds over ours, summed over the episodes whose outcomes are the same in both
+    runs (an episode the revisions end differently does other work), and how many those are."""
+    same = [(a, b) for a, b in zip(ours, theirs) if a["episode_id"] == b["episode_id"] and all(
+        outcome(a)[k] == outcome(b)[k] for k in set(outcome(a)) & set(outcome(b)))]
+    return sum(b["runtime_s"] for _, b in same) / max(sum(a["runtime_s"] for a, _ in same), 1e-9), len(same)
 
 
 def decider_sweep(bag: Path, settings: list[tuple[int, int, bool]]) -> list[dict]:
@@ -191,6 +200,8 @@ def main() -> int:
                     row["baseline_episodes_per_core_hour"] = 3600 * len(episodes) / row["baseline_seconds_one_core"]
                     row["speedup_vs_baseline"] = row["baseline_seconds_one_core"] / row["seconds_one_core"]
                     row["baseline_differences"] = differences(episodes, episodes_of(out / "baseline"))
+                    row["speedup_on_same_outcomes"], row["same_outcome_episodes"] = same_outcome_speedup(
+                        episodes, episodes_of(out / "baseline"))
                 if decider == "llama_cpp":
                     prompt_tokens = sum(e["queries"] * (e["tokens_per_query"] - e["generated_tokens_per_query"])
                                         for e in episodes)
@@ -227,6 +238,8 @@ def main() -> int:
         figures.append(f"{decider}_worker_speedup={row['worker_speedup']:.2f}")
         if "speedup_vs_baseline" in row:
             figures.append(f"{decider}_speedup_vs_baseline={row['speedup_vs_baseline']:.2f}")
+            figures.append(f"{decider}_speedup_on_same_outcomes={row['speedup_on_same_outcomes']:.2f}")
+            figures.append(f"{decider}_same_outcome_episodes={row['same_outcome_episodes']}")
         if "settings" in row:
             figures += prompt_figures(row)
     print(f"wrote {args.results}")
