@@ -64,22 +64,24 @@ def episodes_of(out: Path) -> list[dict]:
     return json.loads((out / "summary.json").read_text())["episodes"]
 
 
+def differing_fields(a: dict, b: dict) -> list[str]:
+    """The outcome fields of one episode's two entries that differ, on the fields both report (an
+    older revision reports fewer)."""
+    a, b = outcome(a), outcome(b)
+    return [k for k in sorted(set(a) & set(b)) if a[k] != b[k]]
+
+
 def differences(ours: list[dict], theirs: list[dict]) -> list[str]:
-    """Per-episode outcome fields that differ, on the fields both runs report (an older revision has fewer)."""
+    """Per-episode outcome fields that differ between two runs of the same episodes."""
     if [e["episode_id"] for e in ours] != [e["episode_id"] for e in theirs]:
         return ["the runs hold other episodes"]
-    out = []
-    for a, b in zip(ours, theirs):
-        a, b = outcome(a), outcome(b)
-        out += [f"{a['episode_id']} {k}: {a[k]} != {b[k]}" for k in sorted(set(a) & set(b)) if a[k] != b[k]]
-    return out
+    return [f"{a['episode_id']} {k}: {a[k]} != {b[k]}" for a, b in zip(ours, theirs) for k in differing_fields(a, b)]
 
 
 def same_outcome_speedup(ours: list[dict], theirs: list[dict]) -> tuple[float, int]:
     """Their wall seconds over ours, summed over the episodes whose outcomes are the same in both
     runs (an episode the revisions end differently does other work), and how many those are."""
-    same = [(a, b) for a, b in zip(ours, theirs) if a["episode_id"] == b["episode_id"] and all(
-        outcome(a)[k] == outcome(b)[k] for k in set(outcome(a)) & set(outcome(b)))]
+    same = [(a, b) for a, b in zip(ours, theirs) if a["episode_id"] == b["episode_id"] and not differing_fields(a, b)]
     return sum(b["runtime_s"] for _, b in same) / max(sum(a["runtime_s"] for a, _ in same), 1e-9), len(same)
 
 
@@ -199,9 +201,10 @@ def main() -> int:
                         eval_command(baseline_root, decider, n, args.seed, out / "baseline", None), baseline_root, one_core)
                     row["baseline_episodes_per_core_hour"] = 3600 * len(episodes) / row["baseline_seconds_one_core"]
                     row["speedup_vs_baseline"] = row["baseline_seconds_one_core"] / row["seconds_one_core"]
-                    row["baseline_differences"] = differences(episodes, episodes_of(out / "baseline"))
-                    row["speedup_on_same_outcomes"], row["same_outcome_episodes"] = same_outcome_speedup(
-                        episodes, episodes_of(out / "baseline"))
+                    baseline = episodes_of(out / "baseline")
+                    row["baseline_differences"] = differences(episodes, baseline)
+                    speedup, same = same_outcome_speedup(episodes, baseline)
+                    row["speedup_on_same_outcomes"], row["same_outcome_episodes"] = speedup, same
                 if decider == "llama_cpp":
                     prompt_tokens = sum(e["queries"] * (e["tokens_per_query"] - e["generated_tokens_per_query"])
                                         for e in episodes)
