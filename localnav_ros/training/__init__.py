@@ -70,8 +70,10 @@ from localnav_ros.training.rewards import (
     brevity_reward,
     done_reward,
     exploration_reward,
+    group_rewards,
     navigation_reward,
     score_outcome,
+    short_success_terms,
 )
 from localnav_ros.training.sft import SftResult, build_sft_trainer, lora_config, run_sft
 from localnav_ros.training.stages import ExportResult, chat_prompts, export_stage, quantize_stage, rl_stage, sft_stage
@@ -128,6 +130,7 @@ __all__ = [
     "export_stage",
     "import_lora_gguf",
     "exploration_reward",
+    "group_rewards",
     "group_advantages",
     "kl_divergence",
     "load_ablation",
@@ -155,6 +158,7 @@ __all__ = [
     "run_grpo",
     "run_sft",
     "score_outcome",
+    "short_success_terms",
     "sft_stage",
     "shard_dir",
     "split_by_home",

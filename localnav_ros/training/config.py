@@ -52,6 +52,8 @@ class LoraSettings:
     target_modules: str | tuple[str, ...] = "all-linear"
 
 
+GRPO_ADVANTAGES = ("group", "per_term")
+GRPO_LOSS_NORMALISERS = ("length", "max_new_tokens")
 SFT_RECORDS = ("all", "checks")
 """SftConfig.records: every record, or only the target checks."""
 
@@ -135,11 +137,16 @@ class GrpoConfig:
         learning_rate: Adam learning rate.
         max_grad_norm: Gradient clipping norm.
         steps: Optimiser steps; each consumes `states_per_step` decision states.
-        states_per_step: Decision states (groups) per optimiser step.
+        states_per_step: Decision states (groups) per optimiser step, one from each of as many
+            episodes run side by side.
         max_episode_decisions: Decisions after which an episode is cut and a new one starts.
         seed: Seed of sampling and adapter init.
         dtype: "float32" or "bfloat16".
         save_steps: Checkpoint interval in optimiser steps (0 = only at the end).
+        advantage: "group" (the paper's: each group's totals normalised) or "per_term" (GDPO:
+            each reward term normalised within its group, then the weighted sums over the step).
+        loss_normaliser: "length" (each completion's token sum over its own length, the
+            paper's) or "max_new_tokens" (over that constant for all, Dr. GRPO).
     """
 
     base_model: str = EMBEDDED_MODEL
@@ -158,6 +165,16 @@ class GrpoConfig:
     seed: int = 0
     dtype: str = "float32"
     save_steps: int = 0
+    advantage: str = "group"
+    loss_normaliser: str = "length"
+
+    def __post_init__(self) -> None:
+        if self.advantage not in GRPO_ADVANTAGES:
+            raise TrainingError(f"advantage {self.advantage!r} is not one of {GRPO_ADVANTAGES}")
+        if self.loss_normaliser not in GRPO_LOSS_NORMALISERS:
+            raise TrainingError(f"loss_normaliser {self.loss_normaliser!r} is not one of {GRPO_LOSS_NORMALISERS}")
+        if self.states_per_step < 1:
+            raise TrainingError(f"states_per_step must be at least 1, got {self.states_per_step}")
 
 
 @dataclass(frozen=True)

@@ -11,13 +11,24 @@ reference policy is the same network with the RL adapter switched off, i.e. the 
 The episode then goes on from the branch with the highest reward, so later states are
 those a good policy reaches. TRL's GRPOTrainer scores completions of a fixed prompt set and
 cannot fork an environment per completion, hence this small loop.
+
+Two variants for a small scale, where one outcome term drowns the length term (GrpoConfig):
+`advantage: per_term` normalises each reward term within its group before the weighted sum, and
+the sums over the step's completions (GDPO), so a term that varies little still moves the
+advantage; `loss_normaliser: max_new_tokens` divides every completion's sum by the same
+constant instead of its own length (Dr. GRPO), which otherwise weighs each token of a short
+answer more and so pushes a negative advantage toward longer answers.
+A step trains on `states_per_step` groups, one from each of as many episodes run side by side:
+the pool holds early and late states at once, and all their branches go to the executor together.
 """
 
 from __future__ import annotations
 
 import logging
 import math
+import re
 import time
+from collections import Counter
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
@@ -28,7 +39,7 @@ from localnav_ros.paths import git_revision
 from localnav_ros.training.checkpoint import CheckpointMeta, write_meta
 from localnav_ros.training.config import GrpoConfig, config_to_dict
 from localnav_ros.training.errors import TrainingError
-from localnav_ros.training.rewards import RewardComponents, RewardConfig, StepOutcome, score_outcome
+from localnav_ros.training.rewards import RewardComponents, RewardConfig, StepOutcome, group_rewards, score_outcome
 
 __all__ = [
     "BranchJob",
@@ -42,11 +53,14 @@ __all__ = [
     "outcome_scorer",
     "run_grpo",
     "score_branch",
+    "step_advantages",
 ]
 
 logger = logging.getLogger(__name__)
 
 ANSWER_END = "</ACTION>"  # where the decider's grammar (decider.grammar) ends every answer
+ACTION_NAME = re.compile(r"<ACTION>\s*([a-z_]+)\s*\(")
+REWARD_TERMS = ("done", "nav", "exp", "brevity")
 
 
 @dataclass(frozen=True)
@@ -77,8 +91,17 @@ class BranchingEnv(Protocol):
         """The episode has ended (done, timeout or failure)."""
 
 
-Scorer = Callable[[BranchingEnv, Completion], RewardComponents]
-"""score(branch, completion): execute the completion in `branch` (a fresh fork) and score it."""
+class Scorer(Protocol):
+    """score(branch, completion): execute the completion in `branch` (a fresh fork) and score it.
+
+    `config` is the reward's: the group's length terms (rewards.group_rewards) and the per-term
+    advantages need its weights.
+    """
+
+    config: RewardConfig
+
+    def __call__(self, branch: BranchingEnv, completion: Completion) -> RewardComponents:
+        """The completion's reward terms in its branch."""
 
 
 @dataclass(frozen=True)
@@ -125,6 +148,8 @@ class GrpoStepStats:
         loss: The step's loss.
         mean_tokens: Mean completion length, in tokens.
         seconds: Wall time of the step (sampling, branching, update), in seconds.
+        actions: Sampled answers by action name ("invalid" without one): a collapse onto one
+            action shows here before any held-out evaluation.
     """
 
     step: int
@@ -134,6 +159,7 @@ class GrpoStepStats:
     loss: float
     mean_tokens: float
     seconds: float
+    actions: dict[str, int]
 
 
 @dataclass(frozen=True)
@@ -166,6 +192,30 @@ def group_advantages(rewards: list[float], eps: float = 1e-4) -> list[float]:
     mean = sum(rewards) / len(rewards)
     std = math.sqrt(sum((r - mean) ** 2 for r in rewards) / len(rewards))
     return [(r - mean) / (std + eps) for r in rewards]
+
+
+def step_advantages(
+    groups: list[list[RewardComponents]], reward: RewardConfig, mode: str, eps: float = 1e-4
+) -> list[list[float]]:
+    """Advantages of a step's groups: "group" normalises each group's totals; "per_term" (GDPO)
+    normalises each term within its group, sums them with the reward's weights, and scales the
+    sums to unit variance over all the step's completions."""
+    if mode == "group":
+        return [group_advantages([c.total for c in group]) for group in groups]
+    weights = {"done": reward.w_done, "nav": reward.w_nav, "exp": reward.w_exp, "brevity": reward.w_brevity}
+    sums = []
+    for group in groups:
+        parts = {term: group_advantages([getattr(c, term) for c in group]) for term in REWARD_TERMS}
+        sums.append([sum(weights[term] * parts[term][i] for term in REWARD_TERMS) for i in range(len(group))])
+    flat = [a for group in sums for a in group]
+    std = math.sqrt(sum(a * a for a in flat) / len(flat))  # each group's sums have mean 0 already
+    return [[a / (std + eps) for a in group] for group in sums]
+
+
+def action_name(text: str) -> str:
+    """The action an answer names, "invalid" where it names none (for the step's action mix)."""
+    match = ACTION_NAME.search(text)
+    return match.group(1) if match else "invalid"
 
 
 def prompt_ids(tokenizer: Any, prompt: str) -> Any:
@@ -247,9 +297,14 @@ def token_logprobs(model: Any, ids: Any, generated: Any) -> Any:
 
 
 def group_loss(
-    model: Any, ids: Any, generated: Any, lengths: list[int], advantages: list[float], beta: float
+    model: Any, ids: Any, generated: Any, lengths: list[int], advantages: list[float], beta: float,
+    normaliser: int | None = None,
 ) -> tuple[Any, float]:
-    """GRPO loss of one group and its mean per-token KL to the reference (adapter off)."""
+    """GRPO loss of one group and its mean per-token KL to the reference (adapter off).
+
+    Each completion's token terms are summed and divided by its own length, or by `normaliser`
+    for all of them (Dr. GRPO: max_new_tokens).
+    """
     import torch
 
     mask = torch.zeros(generated.shape, dtype=torch.float32)
@@ -262,7 +317,8 @@ def group_loss(
     kl = torch.exp(delta) - delta - 1.0
     adv = torch.tensor(advantages, dtype=torch.float32).unsqueeze(1)
     per_token = torch.exp(logp - logp.detach()) * adv - beta * kl
-    loss = -((per_token * mask).sum(dim=1) / mask.sum(dim=1).clamp(min=1.0)).mean()
+    divisor = mask.sum(dim=1).clamp(min=1.0) if normaliser is None else float(normaliser)
+    loss = -((per_token * mask).sum(dim=1) / divisor).mean()
     mean_kl = float((kl.detach() * mask).sum() / mask.sum().clamp(min=1.0))
     return loss, mean_kl
 
@@ -278,15 +334,16 @@ def run_grpo(
 ) -> GrpoResult:
     """Train `model` (a peft model with a trainable RL adapter) for config.steps optimiser steps.
 
-    A group's branches run on executor (default: this process), the same executors closed-loop
-    evaluation uses; in worker processes each fork travels there pickled and comes back executed.
+    A step's branches (all its groups') run on executor (default: this process), the same executors
+    closed-loop evaluation uses; in worker processes each fork travels there pickled and comes back executed.
 
     Args:
         config: GRPO settings.
         model: The policy, a peft model whose active adapter is the one trained.
         tokenizer: Its tokenizer, with chat template.
         new_episode: seed -> a fresh episode (the runner's homes and goals).
-        score: score(branch, completion) -> RewardComponents, called once per fresh fork.
+        score: score(branch, completion) -> RewardComponents, called once per fresh fork; its
+            config (the reward's) shapes the group's length terms and the per-term advantages.
         out_dir: Where out_dir/adapter and its provenance go.
         executor: Where the branches run (harness.executors; SerialExecutor when None).
 
@@ -301,40 +358,46 @@ def run_grpo(
             "the policy has no trainable parameters; wrap it with peft.get_peft_model(model, lora_config(...))",
         )
     optimizer = torch.optim.AdamW(trainable, lr=config.learning_rate)
-    episode_seed = config.seed
-    env = new_episode(episode_seed)
-    decisions = 0
+    pool = config.states_per_step
+    envs = [new_episode(config.seed + k) for k in range(pool)]
+    decisions = [0] * pool
+    next_seed = config.seed + pool
+    normaliser = config.max_new_tokens if config.loss_normaliser == "max_new_tokens" else None
     stats: list[GrpoStepStats] = []
     for step in range(1, config.steps + 1):
         started = time.perf_counter()
         optimizer.zero_grad()
-        rewards_all, stds, kls, losses, tokens = [], [], [], [], []
-        for group in range(config.states_per_step):
-            if env.finished() or decisions >= config.max_episode_decisions:
-                episode_seed += 1
-                env, decisions = new_episode(episode_seed), 0
+        for k in range(pool):
+            if envs[k].finished() or decisions[k] >= config.max_episode_decisions:
+                envs[k], decisions[k], next_seed = new_episode(next_seed), 0, next_seed + 1
+        model.eval()
+        sampled = []
+        for k, env in enumerate(envs):
             ids = prompt_ids(tokenizer, env.prompt())
-            model.eval()
             generated, completions = sample_group(
-                model, tokenizer, ids, config, seed=config.seed * 1_000_003 + step * 101 + group,
+                model, tokenizer, ids, config, seed=config.seed * 1_000_003 + step * 101 + k,
             )
-            jobs = [BranchJob(score, env.fork(), completion) for completion in completions]
-            scored = dict((executor or SerialExecutor()).map_unordered(score_branch, jobs))
-            rewards = [scored[i][0].total for i in range(len(jobs))]
-            branches = [scored[i][1] for i in range(len(jobs))]
-            advantages = group_advantages(rewards)
-            model.train()
+            sampled.append((ids, generated, completions))
+        n = config.group_size
+        jobs = [BranchJob(score, env.fork(), c) for env, (_, _, completions) in zip(envs, sampled) for c in completions]
+        scored = dict((executor or SerialExecutor()).map_unordered(score_branch, jobs))
+        groups = [group_rewards([scored[k * n + i][0] for i in range(n)], score.config) for k in range(pool)]
+        advantages = step_advantages(groups, score.config, config.advantage)
+        model.train()
+        kls, losses = [], []
+        for k, (ids, generated, completions) in enumerate(sampled):
             loss, mean_kl = group_loss(
-                model, ids, generated, [c.n_tokens for c in completions], advantages, config.kl_beta
+                model, ids, generated, [c.n_tokens for c in completions], advantages[k], config.kl_beta, normaliser,
             )
-            (loss / config.states_per_step).backward()
-            best = max(range(len(rewards)), key=lambda i: rewards[i])
-            env, decisions = branches[best], decisions + 1
-            rewards_all += rewards
-            stds.append(float(torch.tensor(rewards).std(unbiased=False)))
+            (loss / pool).backward()
+            rewards = [c.total for c in groups[k]]
+            best = max(range(n), key=lambda i: rewards[i])
+            envs[k], decisions[k] = scored[k * n + best][1], decisions[k] + 1
             kls.append(mean_kl)
             losses.append(float(loss.detach()))
-            tokens += [c.n_tokens for c in completions]
+        rewards_all = [c.total for group in groups for c in group]
+        stds = [float(torch.tensor([c.total for c in group]).std(unbiased=False)) for group in groups]
+        tokens = [c.n_tokens for _, _, completions in sampled for c in completions]
         torch.nn.utils.clip_grad_norm_(trainable, config.max_grad_norm)
         optimizer.step()
         stat = GrpoStepStats(
@@ -345,16 +408,18 @@ def run_grpo(
             loss=sum(losses) / len(losses),
             mean_tokens=sum(tokens) / len(tokens),
             seconds=time.perf_counter() - started,
+            actions=dict(Counter(action_name(c.text) for _, _, completions in sampled for c in completions)),
         )
         stats.append(stat)
         logger.info(
-            "GRPO step %d: reward %.3f (std %.3f), kl %.4f, loss %.4f, %.1f tokens, %.2f s",
+            "GRPO step %d: reward %.3f (std %.3f), kl %.4f, loss %.4f, %.1f tokens, %.2f s, actions %s",
             step, stat.mean_reward, stat.reward_std, stat.mean_kl, stat.loss, stat.mean_tokens, stat.seconds,
+            stat.actions,
         )
         if config.save_steps and step % config.save_steps == 0 and step < config.steps:
             save_adapter(model, tokenizer, out_dir / f"checkpoint-{step}", config, step, stats)
     adapter_dir = save_adapter(model, tokenizer, out_dir / "adapter", config, config.steps, stats)
-    return GrpoResult(adapter_dir, tuple(stats), episode_seed - config.seed + 1)
+    return GrpoResult(adapter_dir, tuple(stats), next_seed - config.seed)
 
 
 def save_adapter(

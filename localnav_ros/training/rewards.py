@@ -14,11 +14,20 @@ R = w_done * R_done + w_nav * R_nav + w_exp * R_exp + w_brevity * R_brevity, wit
             GRPO can teach the student to stop before its action (docs/journal.md).
 The nav and exp terms are exclusive by design: a known goal is to be approached, an unknown
 one searched for; rewarding new nodes while the goal is in view would pay for wandering.
+
+`length_term: short_success` replaces R_brevity by a group-relative term (`group_rewards`): only
+answers whose task reward (done, nav and exp weighted) is positive are paid for being short,
+1 - sigmoid((tokens - mean) / std) over the group's positive answers (Arora & Zanette's
+correct-only, per-prompt normalised length penalty); 0 for the others, -1 for an invalid answer.
+With R_brevity the length of a failed answer counts as much as that of a good one, and a
+10-30-token spread moves the reward by 0.02-0.07 against outcome spreads of 0.4
+(config/training/README.md, session 24).
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+import math
+from dataclasses import dataclass, replace
 
 from localnav_ros.training.errors import TrainingError
 
@@ -29,11 +38,14 @@ __all__ = [
     "brevity_reward",
     "done_reward",
     "exploration_reward",
+    "group_rewards",
     "navigation_reward",
     "score_outcome",
+    "short_success_terms",
 ]
 
 EPISODE_STATES = ("running", "success", "failure")
+LENGTH_TERMS = ("brevity", "short_success")
 
 
 @dataclass(frozen=True)
@@ -49,6 +61,8 @@ class RewardConfig:
         max_tokens: Response length, in tokens, at or above which R_brevity is -1.
         exp_norm_nodes: New scene-graph nodes that count as a full exploration reward.
         found_bonus: R_exp when the goal object enters the graph.
+        length_term: "brevity" (the paper's R_brevity, weighted by w_brevity) or "short_success"
+            (the group-relative term of `group_rewards`, weighted by w_brevity too).
     """
 
     w_done: float = 2.0
@@ -59,8 +73,11 @@ class RewardConfig:
     max_tokens: int = 256
     exp_norm_nodes: int = 20
     found_bonus: float = 1.0
+    length_term: str = "brevity"
 
     def __post_init__(self) -> None:
+        if self.length_term not in LENGTH_TERMS:
+            raise TrainingError(f"length_term {self.length_term!r} not in {LENGTH_TERMS}")
         if not 0 <= self.target_tokens < self.max_tokens:
             raise TrainingError(
                 f"brevity needs 0 <= target_tokens < max_tokens, got {self.target_tokens} and {self.max_tokens}"
@@ -100,13 +117,19 @@ class StepOutcome:
 
 @dataclass(frozen=True)
 class RewardComponents:
-    """The four terms of one decision and their weighted sum."""
+    """The four terms of one decision and their weighted sum.
+
+    `brevity` is the length term: R_brevity, or the short-success term once `group_rewards` has
+    seen the group. `tokens` and `valid` are the answer's, which that term needs.
+    """
 
     done: float
     nav: float
     exp: float
     brevity: float
     total: float
+    tokens: int = 0
+    valid: bool = True
 
 
 def done_reward(episode_state: str) -> float:
@@ -154,5 +177,42 @@ def score_outcome(outcome: StepOutcome, config: RewardConfig) -> RewardComponent
     nav = navigation_reward(outcome.goal_in_graph_before, outcome.distance_before_m, outcome.distance_after_m)
     exp = exploration_reward(outcome.goal_in_graph_before, outcome.goal_in_graph_after, outcome.new_nodes, config)
     brevity = brevity_reward(outcome.response_tokens, config, outcome.valid_answer)
-    total = config.w_done * done + config.w_nav * nav + config.w_exp * exp + config.w_brevity * brevity
-    return RewardComponents(done=done, nav=nav, exp=exp, brevity=brevity, total=total)
+    total = task_reward(done, nav, exp, config) + config.w_brevity * brevity
+    return RewardComponents(done, nav, exp, brevity, total, outcome.response_tokens, outcome.valid_answer)
+
+
+def task_reward(done: float, nav: float, exp: float, config: RewardConfig) -> float:
+    """What the action did for the task: the weighted done, nav and exp terms."""
+    return config.w_done * done + config.w_nav * nav + config.w_exp * exp
+
+
+def short_success_terms(tasks: list[float], tokens: list[int], valid: list[bool]) -> list[float]:
+    """The short-success term of each answer of a group, in [-1, 1].
+
+    Valid answers with a positive task reward get 1 - sigmoid(z), z their length standardised
+    over those answers alone (0.5 each when their lengths are equal or there is one); other
+    valid answers 0, so a long success still beats any failure; invalid answers -1, so a short
+    broken answer never beats a valid one (the loophole R_brevity's -1 closes).
+    """
+    good = [i for i, (task, ok) in enumerate(zip(tasks, valid)) if ok and task > 0.0]
+    terms = [0.0 if ok else -1.0 for ok in valid]
+    if not good:
+        return terms
+    mean = sum(tokens[i] for i in good) / len(good)
+    std = math.sqrt(sum((tokens[i] - mean) ** 2 for i in good) / len(good))
+    for i in good:
+        z = (tokens[i] - mean) / std if std > 0.0 else 0.0
+        terms[i] = 1.0 - 1.0 / (1.0 + math.exp(-z))
+    return terms
+
+
+def group_rewards(group: list[RewardComponents], config: RewardConfig) -> list[RewardComponents]:
+    """The group's rewards under config.length_term: unchanged for "brevity"; for "short_success"
+    each length term replaced by `short_success_terms` and the total recomputed."""
+    if config.length_term == "brevity":
+        return list(group)
+    tasks = [task_reward(c.done, c.nav, c.exp, config) for c in group]
+    terms = short_success_terms(tasks, [c.tokens for c in group], [c.valid for c in group])
+    return [
+        replace(c, brevity=term, total=task + config.w_brevity * term) for c, task, term in zip(group, tasks, terms)
+    ]

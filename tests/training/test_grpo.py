@@ -11,6 +11,7 @@ from localnav_ros.training import (
     CHECKPOINT_META,
     Completion,
     GrpoConfig,
+    RewardComponents,
     RewardConfig,
     StepOutcome,
     TrainingError,
@@ -19,6 +20,7 @@ from localnav_ros.training import (
     outcome_scorer,
     run_grpo,
 )
+from localnav_ros.training.grpo import OutcomeScorer, action_name, step_advantages
 
 
 @dataclass
@@ -50,6 +52,18 @@ class LineWorld:
         return self.position == 5 or self.decisions >= 6
 
 
+@dataclass(frozen=True)
+class RecordingScorer(OutcomeScorer):
+    """The paper's scorer, noting each branch's name and total."""
+
+    scored: list = field(default_factory=list)
+
+    def __call__(self, branch, completion):
+        components = super().__call__(branch, completion)
+        self.scored.append((branch.name, components.total))
+        return components
+
+
 def test_advantages_are_group_normalised():
     advantages = group_advantages([1.0, 2.0, 3.0, 6.0])
     assert sum(advantages) == pytest.approx(0.0, abs=1e-9)
@@ -62,13 +76,8 @@ def test_one_grpo_step_forks_each_completion_and_continues_from_the_best(tiny_mo
     policy = build_policy(tiny_model, config)
     initial = {n: p.detach().clone() for n, p in policy.named_parameters() if p.requires_grad}
     journal: list = []
-    scored: list = []
-    paper_score = outcome_scorer(RewardConfig())
-
-    def score(branch, completion):
-        components = paper_score(branch, completion)
-        scored.append((branch.name, components.total))
-        return components
+    score = RecordingScorer(RewardConfig())
+    scored = score.scored
 
     result = run_grpo(config, policy, tiny_tokenizer, lambda seed: LineWorld(journal=journal), score, tmp_path / "rl")
 
@@ -86,6 +95,95 @@ def test_one_grpo_step_forks_each_completion_and_continues_from_the_best(tiny_mo
     meta = json.loads((result.adapter_dir / CHECKPOINT_META).read_text())
     assert (meta["stage"], meta["step"], meta["seed"]) == ("rl", 2, 3)
     assert meta["config"]["kl_beta"] == 0.04 and len(meta["extra"]["stats"]) == 2
+    assert all(sum(s.actions.values()) == 4 for s in result.stats)
+
+
+def test_a_step_trains_on_one_group_from_each_episode_of_the_pool(tiny_model, tiny_tokenizer, tmp_path):
+    config = GrpoConfig(steps=2, max_new_tokens=6, learning_rate=1e-2, seed=3, states_per_step=2)
+    journal: list = []
+    seeds: list = []
+
+    def new_episode(seed):
+        seeds.append(seed)
+        return LineWorld(journal=journal, name=f"episode{seed}")
+
+    score = RecordingScorer(RewardConfig())
+    result = run_grpo(config, build_policy(tiny_model, config), tiny_tokenizer, new_episode, score, tmp_path / "rl")
+
+    assert seeds == [3, 4]  # two episodes side by side; neither ended in two decisions
+    forks = [entry for entry in journal if entry[0] == "fork"]
+    assert len(forks) == 16
+    assert [parent for _, parent, _ in forks[:8]] == ["episode3"] * 4 + ["episode4"] * 4
+    best = [max(score.scored[4 * k:4 * k + 4], key=lambda s: s[1])[0] for k in range(2)]
+    assert [parent for _, parent, _ in forks[8:]] == [best[0]] * 4 + [best[1]] * 4  # each goes on from its best
+    assert [sum(s.actions.values()) for s in result.stats] == [8, 8]
+    assert result.episodes == 2
+
+
+def test_per_term_advantages_give_a_small_term_its_own_weight():
+    """In a group where done() decides, a 0.1 spread of the length term barely moves the paper's
+    advantages; normalised on its own (GDPO) it separates the short success from the long one."""
+
+    def components(done, brevity):
+        return RewardComponents(done, 0.0, 0.0, brevity, 2.0 * done + 0.25 * brevity)
+
+    group = [components(1.0, 0.6), components(1.0, 0.5), components(-1.0, 0.6), components(-1.0, 0.5)]
+    reward = RewardConfig()
+    (paper,) = step_advantages([group], reward, "group")
+    (per_term,) = step_advantages([group], reward, "per_term")
+    assert paper == pytest.approx(group_advantages([c.total for c in group]))
+    assert paper[0] - paper[1] < 0.02
+    assert per_term[0] - per_term[1] > 0.2
+    assert per_term[1] > per_term[2]  # a long success still beats a short failure
+    flat = per_term + step_advantages([group[:2] + group[2:]], reward, "per_term")[0]
+    assert sum(flat) == pytest.approx(0.0, abs=1e-9)
+
+
+def test_per_term_advantages_are_normalised_over_the_whole_step():
+    def components(done):
+        return RewardComponents(done, 0.0, 0.0, 1.0, 2.0 * done + 0.25)
+
+    groups = [[components(d) for d in (1.0, -1.0, 1.0, 1.0)], [components(0.0)] * 4]
+    advantages = step_advantages(groups, RewardConfig(), "per_term")
+    flat = [a for group in advantages for a in group]
+    assert sum(flat) == pytest.approx(0.0, abs=1e-9)
+    assert sum(a * a for a in flat) / len(flat) == pytest.approx(1.0, rel=1e-3)
+    assert advantages[1] == [0.0] * 4  # a tied group teaches nothing
+
+
+def test_dr_grpo_divides_every_completion_by_the_same_constant(tiny_model, tiny_tokenizer):
+    import torch
+
+    from localnav_ros.training.grpo import group_loss, prompt_ids, sample_group
+
+    config = GrpoConfig(max_new_tokens=6, seed=3)
+    policy = build_policy(tiny_model, config)
+    ids = prompt_ids(tiny_tokenizer, LineWorld().prompt())
+    generated, _ = sample_group(policy, tiny_tokenizer, ids, config, seed=11)
+    width = generated.shape[1]
+    advantages = group_advantages([1.0, 0.0, -1.0, 0.5])
+    short = [1, width, width, width]  # a short answer with a positive advantage weighs less under the constant
+    with torch.no_grad():
+        own, _ = group_loss(policy, ids, generated, [width] * 4, advantages, 0.04)
+        constant, _ = group_loss(policy, ids, generated, [width] * 4, advantages, 0.04, normaliser=2 * width)
+        per_length, _ = group_loss(policy, ids, generated, short, advantages, 0.0)
+        summed, _ = group_loss(policy, ids, generated, short, advantages, 0.0, normaliser=width)
+    assert float(constant) == pytest.approx(float(own) / 2, rel=1e-5)
+    assert float(per_length) != pytest.approx(float(summed))
+
+
+def test_the_action_mix_reads_the_action_tag():
+    assert action_name("<HISTORY>x</HISTORY><ACTION> navigate(O(3))</ACTION>") == "navigate"
+    assert action_name("<ACTION>find_new_rooms()</ACTION>") == "find_new_rooms"
+    assert action_name("<HISTORY>So far: explored R(1).</HISTORY>") == "invalid"
+
+
+@pytest.mark.parametrize(
+    "field_name, value", [("advantage", "gdpo"), ("loss_normaliser", "sum"), ("states_per_step", 0)]
+)
+def test_unknown_grpo_variants_are_refused(field_name, value):
+    with pytest.raises(TrainingError):
+        GrpoConfig(**{field_name: value})
 
 
 def test_a_policy_without_trainable_parameters_is_refused(tiny_model, tiny_tokenizer, tmp_path):

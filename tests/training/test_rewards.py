@@ -1,5 +1,7 @@
 """The E-RLVR reward against worked examples, each term at its boundaries."""
 
+import dataclasses
+import math
 from pathlib import Path
 
 import pytest
@@ -12,8 +14,10 @@ from localnav_ros.training import (
     config_from_yaml,
     done_reward,
     exploration_reward,
+    group_rewards,
     navigation_reward,
     score_outcome,
+    short_success_terms,
 )
 
 CONFIG = RewardConfig(target_tokens=32, max_tokens=256, exp_norm_nodes=20, found_bonus=1.0)
@@ -102,3 +106,34 @@ def test_brevity_needs_target_below_max():
 def test_unknown_episode_state_is_rejected():
     with pytest.raises(TrainingError, match="'crashed' not in"):
         StepOutcome("crashed", False, False, 1.0, 1.0, 0, 1)
+
+
+def test_short_success_pays_only_good_answers_for_being_short():
+    terms = short_success_terms([2.0, 2.0, 0.0, -2.0, 0.5], [40, 80, 10, 10, 60], [True, True, True, True, True])
+    assert terms[0] > terms[4] > terms[1] > 0.0  # shorter success, higher term
+    assert terms[2] == terms[3] == 0.0  # the length of an answer that gained nothing does not count
+    assert short_success_terms([1.0], [70], [True]) == [0.5]
+    assert short_success_terms([1.0, 1.0], [70, 70], [True, True]) == [0.5, 0.5]
+
+
+def test_short_success_keeps_a_broken_answer_below_every_valid_one():
+    terms = short_success_terms([0.0, 0.0, 1.0], [10, 90, 120], [False, True, True])
+    assert terms[0] == -1.0 and terms[1] == 0.0 and terms[2] == 0.5
+
+
+def test_group_rewards_recompute_the_totals_only_for_short_success():
+    config = RewardConfig()
+    group = [
+        score_outcome(StepOutcome("success", True, True, 1.0, 0.0, 0, 40), config),
+        score_outcome(StepOutcome("success", True, True, 1.0, 0.0, 0, 120), config),
+        score_outcome(StepOutcome("running", False, False, 0.0, 0.0, 0, 20), config),
+    ]
+    assert group_rewards(group, config) == group
+    shaped = group_rewards(group, dataclasses.replace(config, length_term="short_success"))
+    assert [c.brevity for c in shaped] == pytest.approx([1 - 1 / (1 + math.exp(1)), 1 - 1 / (1 + math.exp(-1)), 0.0])
+    assert [c.total for c in shaped] == pytest.approx([3.0 + 0.25 * c.brevity for c in shaped[:2]] + [0.0])
+
+
+def test_unknown_length_term_is_rejected():
+    with pytest.raises(TrainingError, match="length_term"):
+        RewardConfig(length_term="shorter")
