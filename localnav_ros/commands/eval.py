@@ -106,7 +106,9 @@ def run_objectnav(args: argparse.Namespace) -> int:
 
 
 def run_ablation(args: argparse.Namespace) -> int:
-    from localnav_ros.training import TrainingError, ablation_tables, load_ablation, parse_shard
+    from localnav_ros.training import (
+        TrainingError, ablation_plot, ablation_tables, complete_rows, load_ablation, parse_shard,
+    )
     from localnav_ros.training.ablation import evaluate_rows
 
     try:
@@ -128,15 +130,18 @@ def run_ablation(args: argparse.Namespace) -> int:
         finally:
             runner.close()
     try:
-        tables, left_out = ablation_tables(config, args.out, args.format)
+        results, left_out = complete_rows(config, args.out)
     except TrainingError as exc:
         print(f"localnav eval ablation: {exc}", file=sys.stderr)
         return 1
     for line in left_out:
         print(f"not in the table: {line}")
-    if tables:
+    if results:
+        tables = ablation_tables(results, args.format)
         (args.out / f"ablation.{'md' if args.format == 'markdown' else 'tsv'}").write_text(tables)
+        (args.out / "ablation.svg").write_text(ablation_plot(results))
         print(tables, end="")
+        print(f"plot: {args.out / 'ablation.svg'}")
     return 0
 
 

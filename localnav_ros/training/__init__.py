@@ -11,6 +11,7 @@ from localnav_ros.training.ablation import (
     AblationConfig,
     AblationRow,
     ablation_tables,
+    complete_rows,
     load_ablation,
     missing_artifacts,
     parse_shard,
@@ -40,7 +41,7 @@ from localnav_ros.training.dataset import (
     write_traces,
 )
 from localnav_ros.training.errors import TrainingError
-from localnav_ros.training.eval import EvalConfig, EvalRow, ablation_table, aggregate, profile_table
+from localnav_ros.training.eval import EvalConfig, EvalRow, ablation_plot, ablation_table, aggregate, profile_table
 from localnav_ros.training.export import export_lora_gguf, export_model_gguf, import_lora_gguf, merge_adapters
 from localnav_ros.training.grpo import (
     BranchingEnv,
@@ -111,6 +112,7 @@ __all__ = [
     "TraceRecord",
     "TraceTap",
     "TrainingError",
+    "ablation_plot",
     "ablation_table",
     "ablation_tables",
     "aggregate",
@@ -119,6 +121,7 @@ __all__ = [
     "build_sft_trainer",
     "chat_prompts",
     "collect_traces",
+    "complete_rows",
     "config_from_dict",
     "config_from_yaml",
     "config_to_dict",

@@ -23,8 +23,8 @@ from localnav_ros.training.config import config_from_dict
 from localnav_ros.training.errors import TrainingError
 from localnav_ros.training.eval import EvalConfig, ablation_table, profile_table
 
-__all__ = ["AblationConfig", "AblationRow", "ablation_tables", "evaluate_rows", "load_ablation", "missing_artifacts",
-           "parse_shard", "row_episodes", "shard_dir"]
+__all__ = ["AblationConfig", "AblationRow", "ablation_tables", "complete_rows", "evaluate_rows", "load_ablation",
+           "missing_artifacts", "parse_shard", "row_episodes", "shard_dir"]
 
 
 @dataclass(frozen=True)
@@ -125,8 +125,8 @@ def row_episodes(out: Path, row: AblationRow) -> list[dict]:
     return [by_id[key] for key in sorted(by_id)]
 
 
-def ablation_tables(config: AblationConfig, out: Path, fmt: str = "markdown") -> tuple[str, list[str]]:
-    """The ablation and profile tables of the rows that have all their episodes, and why others are left out.
+def complete_rows(config: AblationConfig, out: Path) -> tuple[dict[EvalConfig, list[dict]], list[str]]:
+    """The episodes of every row that has all of them, by configuration, and why the others are left out.
 
     Raises:
         TrainingError: when complete rows were evaluated on different episodes.
@@ -145,13 +145,16 @@ def ablation_tables(config: AblationConfig, out: Path, fmt: str = "markdown") ->
                                 f"remove {out / row.name} and evaluate it again")
         reference = ids
         results[row.eval_config] = episodes
-    if not results:
-        return "", left_out
+    return results, left_out
+
+
+def ablation_tables(results: dict[EvalConfig, list[dict]], fmt: str = "markdown") -> str:
+    """The ablation table of complete rows, and the profile table of those with decider timings."""
     tables = ablation_table(results, fmt)
     timed = {key: value for key, value in results.items() if any(e.get("prompt_seconds", 0) > 0 for e in value)}
     if timed:
         tables += "\n" + profile_table(timed, fmt)
-    return tables, left_out
+    return tables
 
 
 def evaluate_rows(config: AblationConfig, out: Path, only: tuple[str, ...] = (), shard: tuple[int, int] = (0, 1),

@@ -6,17 +6,19 @@ alone, what E-RLVR's brevity reward shortens), decision_seconds, runtime_s, and 
 profile table prompt_seconds and generation_seconds (the decider's llama.cpp timings summed
 over the episode's queries). Each configuration names its model, whether SFT and RL adapters were
 applied, and its quantization; the tables aggregate by mean over episodes (SR and SPL as
-percentages) and render as Markdown or TSV.
+percentages) and render as Markdown or TSV; `ablation_plot` draws SR against answer tokens per
+query, one point per configuration, as SVG.
 """
 
 from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
+from xml.sax.saxutils import escape
 
 from localnav_ros.training.errors import TrainingError
 
-__all__ = ["EvalConfig", "EvalRow", "ablation_table", "aggregate", "profile_table"]
+__all__ = ["EvalConfig", "EvalRow", "ablation_plot", "ablation_table", "aggregate", "profile_table"]
 
 EPISODE_KEYS = (
     "success", "spl", "queries", "repeats", "tokens_per_query", "generated_tokens_per_query", "decision_seconds",
@@ -119,7 +121,7 @@ def ablation_table(results: Mapping[EvalConfig, Sequence[Mapping[str, float]]], 
     """The paper's ablation table: one row per configuration, in the given order."""
     header = [
         "model", "SFT", "RL", "quant", "episodes", "SR %", "SPL %", "queries", "repeats", "tokens/query",
-        "answer tokens/query", "runtime/episode s",
+        "answer tokens/query", "decision s", "runtime/episode s",
     ]
     rows = []
     for config, episodes in results.items():
@@ -127,9 +129,54 @@ def ablation_table(results: Mapping[EvalConfig, Sequence[Mapping[str, float]]], 
         rows.append(config_cells(config) + [
             str(row.episodes), f"{100 * row.success_rate:.1f}", f"{100 * row.spl:.1f}", f"{row.queries:.2f}",
             f"{row.repeats:.2f}", f"{row.tokens_per_query:.1f}", f"{row.generated_tokens_per_query:.1f}",
-            f"{row.runtime_s:.1f}",
+            f"{row.decision_seconds:.2f}", f"{row.runtime_s:.1f}",
         ])
     return render(header, rows, fmt)
+
+
+def ablation_plot(results: Mapping[EvalConfig, Sequence[Mapping[str, float]]]) -> str:
+    """SR against answer tokens per query, one labelled point per configuration, as an SVG document.
+
+    The paper's trade: E-RLVR is to move a model left (shorter answers) without moving it down.
+    Written by hand rather than with a plotting library, which the project does not depend on.
+    """
+    rows = [aggregate(config, episodes) for config, episodes in results.items()]
+    width, height, margin = 640, 420, 70
+    x_max = max([row.generated_tokens_per_query for row in rows] + [1.0]) * 1.15
+
+    def x(tokens: float) -> float:
+        return margin + (width - 2 * margin) * tokens / x_max
+
+    def y(success_rate: float) -> float:
+        return height - margin - (height - 2 * margin) * success_rate
+
+    parts = [
+        f'<svg xmlns="http://www.w3.org/2000/svg" width="{width}" height="{height}" font-family="sans-serif" '
+        'font-size="12">',
+        f'<line x1="{margin}" y1="{y(0)}" x2="{width - margin}" y2="{y(0)}" stroke="black"/>',
+        f'<line x1="{margin}" y1="{y(0)}" x2="{margin}" y2="{y(1)}" stroke="black"/>',
+    ]
+    for percent in range(0, 101, 25):
+        parts.append(f'<text x="{margin - 8}" y="{y(percent / 100) + 4:.1f}" text-anchor="end">{percent}</text>')
+    for k in range(5):
+        tokens = x_max * k / 4
+        parts.append(f'<text x="{x(tokens):.1f}" y="{y(0) + 18}" text-anchor="middle">{tokens:.0f}</text>')
+    parts += [
+        f'<text x="{width / 2}" y="{height - 20}" text-anchor="middle">answer tokens per query</text>',
+        f'<text x="20" y="{height / 2}" text-anchor="middle" transform="rotate(-90 20 {height / 2})">SR %</text>',
+    ]
+    for row in rows:
+        cx, cy = x(row.generated_tokens_per_query), y(row.success_rate)
+        label = escape(config_label(row.config))
+        parts.append(f'<circle cx="{cx:.1f}" cy="{cy:.1f}" r="5" fill="steelblue"><title>{label}</title></circle>')
+        parts.append(f'<text x="{cx + 8:.1f}" y="{cy - 8:.1f}">{label}</text>')
+    return "\n".join(parts + ["</svg>"]) + "\n"
+
+
+def config_label(config: EvalConfig) -> str:
+    """A configuration in words: model, its training stages and quantization."""
+    stages = "+".join(stage for stage, on in (("SFT", config.sft), ("RL", config.rl)) if on) or "untrained"
+    return f"{config.model} {stages} {config.quant}"
 
 
 def profile_table(results: Mapping[EvalConfig, Sequence[Mapping[str, float]]], fmt: str = "markdown") -> str:

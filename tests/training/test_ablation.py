@@ -11,6 +11,7 @@ from localnav_ros.training import (
     AblationRow,
     TrainingError,
     ablation_tables,
+    complete_rows,
     load_ablation,
     missing_artifacts,
     parse_shard,
@@ -87,20 +88,22 @@ def test_shards_of_a_row_merge_and_incomplete_rows_are_named(tmp_path):
     write_shard(tmp_path, base, (1, 2), [entry("e1")])
     write_shard(tmp_path, tuned, (0, 2), [entry("e0"), entry("e2")])
     assert [e["episode_id"] for e in row_episodes(tmp_path, base)] == ["e0", "e1", "e2"]
-    tables, left_out = ablation_tables(config, tmp_path)
+    results, left_out = complete_rows(config, tmp_path)
     assert left_out == [f"tuned: 2 of 3 episodes in {tmp_path / 'tuned'}"]
+    tables = ablation_tables(results)
     lines = tables.splitlines()
-    assert lines[2] == "| SmolLM2-135M | no | no | Q4_1 | 3 | 66.7 | 33.3 | 4.00 | 0.00 | 300.0 | 30.0 | 10.0 |"
+    assert lines[2] == "| SmolLM2-135M | no | no | Q4_1 | 3 | 66.7 | 33.3 | 4.00 | 0.00 | 300.0 | 30.0 | 2.00 | 10.0 |"
     assert "prompt %" in tables and "| 10.0 | 70.0 | 20.0 |" in tables  # 1 s prompt, 7 s generation of 10 s
     write_shard(tmp_path, tuned, (1, 2), [entry("e9")])
     with pytest.raises(TrainingError, match="other episodes"):
-        ablation_tables(config, tmp_path)
+        complete_rows(config, tmp_path)
 
 
 def test_rows_without_decider_timings_are_left_out_of_the_profile(tmp_path):
     config = load_ablation(write_config(tmp_path, [{"name": "teacher", "backend": "teacher"}], episodes=1))
     write_shard(tmp_path, config.rows[0], (0, 1), [entry("e0", prompt_s=0.0)])
-    tables, left_out = ablation_tables(config, tmp_path)
+    results, left_out = complete_rows(config, tmp_path)
+    tables = ablation_tables(results)
     assert left_out == [] and "| 1 | 100.0 |" in tables and "prompt %" not in tables
 
 
@@ -124,6 +127,7 @@ def test_eval_ablation_runs_the_teacher_and_the_embedded_model_on_the_same_episo
     assert len({e["episode_id"].rsplit("-", 1)[0] for e in untrained}) == 2  # one episode per home
     assert all(e["prompt_seconds"] > 0 and e["generation_seconds"] > 0 for e in untrained)
     assert "generation %" in table  # the profile table: only the llama.cpp row has timings
+    assert (out / "ablation.svg").read_text().count("<circle") == 2  # one point for each complete row
     before = (out / "untrained" / "shard-0-of-2" / "summary.json").stat().st_mtime_ns
     assert main(["eval", "ablation", str(config), "--out", str(out), "--shard", "0/2"]) == 0
     assert (out / "untrained" / "shard-0-of-2" / "summary.json").stat().st_mtime_ns == before  # resumed, not rerun

@@ -4,7 +4,7 @@ import math
 
 import pytest
 
-from localnav_ros.training import EvalConfig, TrainingError, ablation_table, aggregate, profile_table
+from localnav_ros.training import EvalConfig, TrainingError, ablation_plot, ablation_table, aggregate, profile_table
 
 
 def episode(success, spl, queries, tokens, runtime_s, prompt_s=None, gen_s=None):
@@ -38,8 +38,21 @@ def test_ablation_table_has_one_row_per_configuration_in_order():
     table = ablation_table(RESULTS)
     lines = table.strip().splitlines()
     assert lines[0].startswith("| model | SFT | RL | quant | episodes | SR % | SPL %")
-    assert lines[2] == "| SmolLM2-135M | no | no | Q4_1 | 2 | 50.0 | 25.0 | 8.00 | 1.00 | 70.0 | 7.0 | 75.0 |"
-    assert lines[3] == "| SmolLM2-135M | yes | no | F16 | 4 | 75.0 | 60.0 | 5.00 | 1.00 | 25.0 | 2.5 | 50.0 |"
+    assert lines[2] == "| SmolLM2-135M | no | no | Q4_1 | 2 | 50.0 | 25.0 | 8.00 | 1.00 | 70.0 | 7.0 | 60.00 | 75.0 |"
+    assert lines[3] == "| SmolLM2-135M | yes | no | F16 | 4 | 75.0 | 60.0 | 5.00 | 1.00 | 25.0 | 2.5 | 20.00 | 50.0 |"
+
+
+def test_the_plot_puts_each_configuration_at_its_answer_tokens_and_sr():
+    import xml.etree.ElementTree as ET
+
+    svg = ET.fromstring(ablation_plot(RESULTS))
+    ns = {"svg": "http://www.w3.org/2000/svg"}
+    circles = svg.findall("svg:circle", ns)
+    assert [c.find("svg:title", ns).text for c in circles] == ["SmolLM2-135M untrained Q4_1", "SmolLM2-135M SFT F16"]
+    (base_x, base_y), (sft_x, sft_y) = [(float(c.get("cx")), float(c.get("cy"))) for c in circles]
+    assert sft_x < base_x  # 2.5 answer tokens a query against 7.0
+    assert sft_y < base_y  # SR 75% is drawn above 50%
+    assert (base_y - sft_y) == pytest.approx((float(svg.get("height")) - 2 * 70) * 0.25)
 
 
 def test_profile_table_splits_runtime_into_prompt_generation_and_other():
