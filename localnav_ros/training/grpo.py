@@ -40,6 +40,7 @@ from localnav_ros.training.checkpoint import CheckpointMeta, write_meta
 from localnav_ros.training.config import GrpoConfig, config_to_dict
 from localnav_ros.training.errors import TrainingError
 from localnav_ros.training.rewards import RewardComponents, RewardConfig, StepOutcome, group_rewards, score_outcome
+from localnav_ros.vocab import ACTIONS
 
 __all__ = [
     "BranchJob",
@@ -213,9 +214,9 @@ def step_advantages(
 
 
 def action_name(text: str) -> str:
-    """The action an answer names, "invalid" where it names none (for the step's action mix)."""
+    """The action an answer names, "invalid" where it names none of the allowed ones (for the step's action mix)."""
     match = ACTION_NAME.search(text)
-    return match.group(1) if match else "invalid"
+    return match.group(1) if match and match.group(1) in ACTIONS else "invalid"
 
 
 def prompt_ids(tokenizer: Any, prompt: str) -> Any:

@@ -176,6 +176,7 @@ def test_the_action_mix_reads_the_action_tag():
     assert action_name("<HISTORY>x</HISTORY><ACTION> navigate(O(3))</ACTION>") == "navigate"
     assert action_name("<ACTION>find_new_rooms()</ACTION>") == "find_new_rooms"
     assert action_name("<HISTORY>So far: explored R(1).</HISTORY>") == "invalid"
+    assert action_name("<ACTION>searching_new_rooms()</ACTION>") == "invalid"  # sampled in a run, not an action
 
 
 @pytest.mark.parametrize(
