@@ -107,7 +107,12 @@ def run_objectnav(args: argparse.Namespace) -> int:
 
 def run_ablation(args: argparse.Namespace) -> int:
     from localnav_ros.training import (
-        TrainingError, ablation_plot, ablation_tables, complete_rows, load_ablation, parse_shard,
+        TrainingError,
+        ablation_plot,
+        ablation_tables,
+        complete_rows,
+        load_ablation,
+        parse_shard,
     )
     from localnav_ros.training.ablation import evaluate_rows
 
