@@ -53,7 +53,9 @@ class LoraSettings:
 
 
 GRPO_ADVANTAGES = ("group", "per_term")
+"""GrpoConfig.advantage: the paper's group-normalised totals, or each term normalised apart (GDPO)."""
 GRPO_LOSS_NORMALISERS = ("length", "max_new_tokens")
+"""GrpoConfig.loss_normaliser: each completion's own length, or one constant for all (Dr. GRPO)."""
 SFT_RECORDS = ("all", "checks")
 """SftConfig.records: every record, or only the target checks."""
 

@@ -135,8 +135,7 @@ def test_per_term_advantages_give_a_small_term_its_own_weight():
     assert paper[0] - paper[1] < 0.02
     assert per_term[0] - per_term[1] > 0.2
     assert per_term[1] > per_term[2]  # a long success still beats a short failure
-    flat = per_term + step_advantages([group[:2] + group[2:]], reward, "per_term")[0]
-    assert sum(flat) == pytest.approx(0.0, abs=1e-9)
+    assert sum(per_term) == pytest.approx(0.0, abs=1e-9)
 
 
 def test_per_term_advantages_are_normalised_over_the_whole_step():
